@@ -1,11 +1,17 @@
 // libgpiod 1.6 C++ binding behind InterruptSource. The binding throws; nothing escapes this file.
 #include "driver/gpio_interrupt.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <chrono>
+#include <cstring>
 #include <exception>
+#include <filesystem>
+#include <string_view>
 #include <system_error>
+#include <utility>
+#include <vector>
 
 namespace acceld::driver {
 namespace {
@@ -26,28 +32,52 @@ int error_code_of(const std::exception& e, int fallback)
     return fallback;
 }
 
-// Opens the chip the way `spec` suggests; nullopt when no chip matches.
-std::optional<gpiod::chip> open_chip(const std::string& spec)
+// Opens one chip by its path; the errno of a failure instead of an exception.
+Result<gpiod::chip> open_chip_at(const std::string& path)
 {
-    std::vector<std::pair<std::string, int>> attempts;
-    if (!spec.empty() && spec.front() == '/')
-        attempts.emplace_back(spec, gpiod::chip::OPEN_BY_PATH);
-    else if (parse_unsigned(spec))
-        attempts.emplace_back(spec, gpiod::chip::OPEN_BY_NUMBER);
-    else {
-        attempts.emplace_back(spec, gpiod::chip::OPEN_BY_NAME);
-        attempts.emplace_back(spec, gpiod::chip::OPEN_BY_LABEL);
+    try {
+        gpiod::chip chip(path, gpiod::chip::OPEN_BY_PATH);
+        if (chip)
+            return chip;
+        return Error(ENODEV, path + " is not a GPIO chip");
+    } catch (const std::exception& e) {
+        return Error(error_code_of(e, ENODEV), e.what());
     }
-    for (const auto& [device, how] : attempts) {
-        try {
-            gpiod::chip chip(device, how);
-            if (chip)
-                return chip;
-        } catch (const std::exception&) {
-            // Try the next way of naming it; the caller reports what exists.
+}
+
+// Every gpiochip in `dev_dir` opened, or its errno noted: the same index in both vectors.
+struct ChipScan {
+    std::vector<GpioChipEntry> entries;
+    std::vector<std::optional<gpiod::chip>> opened;
+};
+
+ChipScan scan_chips(const std::string& dev_dir)
+{
+    ChipScan scan;
+    for (const std::string& path : gpio_chip_paths(dev_dir)) {
+        GpioChipEntry entry;
+        entry.path = path;
+        entry.name = path.substr(path.rfind('/') + 1);
+        auto chip = open_chip_at(path);
+        if (chip) {
+            entry.label = chip->label();
+            entry.lines = chip->num_lines();
+            scan.opened.emplace_back(std::move(*chip));
+        } else {
+            entry.open_error = chip.error().code();
+            scan.opened.emplace_back(std::nullopt);
         }
+        scan.entries.push_back(std::move(entry));
     }
-    return std::nullopt;
+    return scan;
+}
+
+std::optional<unsigned> chip_number(const std::string& name)
+{
+    constexpr std::string_view prefix = "gpiochip";
+    if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0)
+        return std::nullopt;
+    return parse_unsigned(name.substr(prefix.size()));
 }
 
 std::string describe_lines(const gpiod::chip& chip)
@@ -72,30 +102,100 @@ std::string describe_lines(const gpiod::chip& chip)
 
 } // namespace
 
-std::string describe_gpio_chips()
+std::vector<std::string> gpio_chip_paths(const std::string& dev_dir)
 {
-    std::string text;
-    try {
-        for (const auto& chip : gpiod::make_chip_iter()) {
-            if (!text.empty())
-                text += ", ";
-            text += chip.name() + " [" + chip.label() + "] (" + std::to_string(chip.num_lines()) + " lines)";
-        }
-    } catch (const std::exception& e) {
-        return std::string("GPIO chips could not be listed: ") + e.what();
+    std::vector<std::pair<unsigned, std::string>> found;
+    std::error_code ec;
+    for (std::filesystem::directory_iterator it(dev_dir, ec), end; !ec && it != end; it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        if (const auto number = chip_number(name))
+            found.emplace_back(*number, it->path().string());
     }
-    if (text.empty())
-        return "this machine has no GPIO chips (no /dev/gpiochip*)";
-    return "GPIO chips present: " + text;
+    std::sort(found.begin(), found.end());
+    std::vector<std::string> paths;
+    for (auto& [number, path] : found)
+        paths.push_back(std::move(path));
+    return paths;
 }
 
-Result<std::unique_ptr<GpioInterrupt>> GpioInterrupt::open(
-    const std::string& chip_spec, const std::string& line_spec, const std::string& consumer)
+std::optional<size_t> match_gpio_chip(const std::string& spec, const std::vector<GpioChipEntry>& chips)
 {
-    std::optional<gpiod::chip> chip = open_chip(chip_spec);
+    const std::string name = parse_unsigned(spec) ? "gpiochip" + spec : spec;
+    for (size_t i = 0; i < chips.size(); ++i)
+        if (chips[i].name == name)
+            return i;
+    if (spec.empty())
+        return std::nullopt;
+    for (size_t i = 0; i < chips.size(); ++i)
+        if (chips[i].open_error == 0 && chips[i].label == spec)
+            return i;
+    return std::nullopt;
+}
+
+std::string describe_gpio_chips(const std::vector<GpioChipEntry>& chips)
+{
+    if (chips.empty())
+        return "this machine has no GPIO chips (no /dev/gpiochip*)";
+    std::string text = "GPIO chips present: ";
+    for (size_t i = 0; i < chips.size(); ++i) {
+        const GpioChipEntry& chip = chips[i];
+        text += (i ? ", " : "") + chip.name;
+        if (chip.open_error)
+            text += std::string(" (cannot open: ") + std::strerror(chip.open_error) + ")";
+        else
+            text += " [" + chip.label + "] (" + std::to_string(chip.lines) + " lines)";
+    }
+    return text;
+}
+
+std::string describe_gpio_chips(const std::string& dev_dir)
+{
+    return describe_gpio_chips(scan_chips(dev_dir).entries);
+}
+
+namespace {
+
+std::string not_found(const std::string& spec, const std::vector<GpioChipEntry>& chips)
+{
+    return "GPIO chip \"" + spec + "\" not found by path, name or label; " + describe_gpio_chips(chips);
+}
+
+// The chip `spec` names: a path is opened as it is; anything else is looked up among dev_dir's chips.
+Result<gpiod::chip> find_chip(const std::string& spec, const std::string& dev_dir)
+{
+    if (!spec.empty() && spec.front() == '/') {
+        auto chip = open_chip_at(spec);
+        if (chip)
+            return chip;
+        const int code = chip.error().code();
+        const auto chips = scan_chips(dev_dir).entries;
+        if (code == ENOENT)
+            return Error(ENODEV, not_found(spec, chips));
+        return Error(code,
+            "GPIO chip \"" + spec + "\" cannot be opened: " + std::strerror(code) + "; "
+                + describe_gpio_chips(chips));
+    }
+    ChipScan scan = scan_chips(dev_dir);
+    const auto index = match_gpio_chip(spec, scan.entries);
+    if (!index)
+        return Error(ENODEV, not_found(spec, scan.entries));
+    if (!scan.opened[*index]) {
+        const GpioChipEntry& entry = scan.entries[*index];
+        return Error(entry.open_error,
+            "GPIO chip \"" + spec + "\" (" + entry.path + ") cannot be opened: "
+                + std::strerror(entry.open_error) + "; " + describe_gpio_chips(scan.entries));
+    }
+    return std::move(*scan.opened[*index]);
+}
+
+} // namespace
+
+Result<std::unique_ptr<GpioInterrupt>> GpioInterrupt::open(const std::string& chip_spec,
+    const std::string& line_spec, const std::string& consumer, const std::string& dev_dir)
+{
+    auto chip = find_chip(chip_spec, dev_dir);
     if (!chip)
-        return Error(ENODEV,
-            "GPIO chip \"" + chip_spec + "\" not found by path, name or label; " + describe_gpio_chips());
+        return chip.error();
     try {
         gpiod::line line;
         if (const auto offset = parse_unsigned(line_spec)) {
