@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <string>
 
 #include "driver/adxl345_registers.h"
@@ -40,9 +41,11 @@ Result<RatePlan> plan_rate(int output_hz)
     }
     plan.rate_code = static_cast<uint8_t>(chosen);
     plan.native_hz = adxl345::kRateHz[plan.rate_code];
-    // Half the FIFO at most, so that a late service still has 16 samples of room before an overrun.
-    plan.watermark = std::clamp(
-        static_cast<int>(plan.native_hz / kTargetServiceHz), 1, static_cast<int>(adxl345::kFifoDepth / 2));
+    // Whole output samples per interrupt (the smaller block size when blocks alternate), and half the
+    // FIFO at most, so that a late service still has 16 samples of room before an overrun.
+    const int block = std::max(1, static_cast<int>(plan.averaging));
+    const int per_service = std::max(1, static_cast<int>(std::ceil(output_hz / kMaxServiceHz)));
+    plan.watermark = std::clamp(block * per_service, 1, static_cast<int>(adxl345::kFifoDepth / 2));
     plan.service_hz = plan.native_hz / plan.watermark;
     return plan;
 }

@@ -23,8 +23,10 @@ struct RatePlan {
 inline constexpr int kMinOutputHz = 1;
 inline constexpr int kMaxOutputHz = 3200;
 
-// The interrupt rate the watermark aims at: low CPU use, yet the FIFO stays far from full.
-inline constexpr double kTargetServiceHz = 20.0;
+// The watermark holds whole output samples, as few as keep interrupts at or below this rate: at low
+// rates every output sample is read as soon as its last device sample is in the FIFO (the lowest
+// latency), at high rates several arrive together so the interrupt rate stays bounded.
+inline constexpr double kMaxServiceHz = 100.0;
 
 // A native rate N * R with N in 1..8 when one exists (the smallest such N), else the smallest native
 // rate of at least 2 R with time-bin averaging. Fails with EINVAL outside 1..3200 Hz.

@@ -14,7 +14,7 @@ struct Sample {
     };
 
     uint64_t seq = 0; // output sample number; a jump means samples were lost
-    int64_t mono_ns = 0; // CLOCK_MONOTONIC time of the middle of the block
+    int64_t mono_ns = 0; // CLOCK_MONOTONIC time of the block's newest device sample
     std::array<double, 3> counts {}; // mean raw counts per axis over the block
     uint16_t averaged = 0; // device samples averaged into this one
     uint16_t flags = 0;

@@ -494,15 +494,12 @@ void Sampler::add_device_sample(const RawSample& sample, int64_t t_ns)
         last_raw_ = sample;
         same_since_ns_ = static_cast<double>(t_ns);
     }
-    if (block_.count == 0)
-        block_.first_ns = t_ns;
     for (size_t axis = 0; axis < 3; ++axis) {
         const int v = sample.counts[axis];
         block_.sum[axis] += v;
         if (v >= full_scale_ - 1 || v <= -full_scale_)
             block_.saturated = true;
     }
-    block_.time_sum += t_ns - block_.first_ns;
     ++block_.count;
 
     rate_accumulator_ += output_x1024_;
@@ -512,7 +509,9 @@ void Sampler::add_device_sample(const RawSample& sample, int64_t t_ns)
 
     Sample out;
     out.seq = next_seq_++;
-    out.mono_ns = block_.first_ns + block_.time_sum / block_.count;
+    // The block's newest device sample: when the output sample was complete. Its window spans
+    // `averaged` device periods up to that time.
+    out.mono_ns = t_ns;
     for (size_t axis = 0; axis < 3; ++axis)
         out.counts[axis] = static_cast<double>(block_.sum[axis]) / block_.count;
     out.averaged = block_.count;

@@ -128,8 +128,6 @@ public:
 private:
     struct Block {
         std::array<int64_t, 3> sum {};
-        int64_t time_sum = 0; // relative to first_ns
-        int64_t first_ns = 0;
         uint16_t count = 0;
         bool saturated = false;
     };

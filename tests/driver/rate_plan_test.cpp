@@ -16,8 +16,8 @@ TEST(RatePlanTest, FortyHertzIsTwoHundredAveragedByFive)
     EXPECT_DOUBLE_EQ(plan->native_hz, 200.0);
     EXPECT_DOUBLE_EQ(plan->averaging, 5.0);
     EXPECT_TRUE(plan->integer_ratio);
-    EXPECT_EQ(plan->watermark, 10);
-    EXPECT_DOUBLE_EQ(plan->service_hz, 20.0);
+    EXPECT_EQ(plan->watermark, 5); // one output sample an interrupt
+    EXPECT_DOUBLE_EQ(plan->service_hz, 40.0);
 }
 
 TEST(RatePlanTest, NativeRatesAreUsedAsTheyAre)
@@ -47,20 +47,30 @@ TEST(RatePlanTest, NoIntegerMultipleFallsBackToTimeBinsAtTwiceTheRate)
     EXPECT_DOUBLE_EQ(big->native_hz, 3200.0);
 }
 
-TEST(RatePlanTest, WatermarkKeepsInterruptsNearTwentyHertzAndHalfTheFifoFree)
+TEST(RatePlanTest, WatermarkHoldsWholeOutputSamplesAtMostAHundredTimesASecond)
 {
     for (int hz = 1; hz <= 3200; hz = hz < 10 ? hz + 1 : hz * 2) {
         auto plan = plan_rate(hz);
         ASSERT_TRUE(plan.ok());
         EXPECT_GE(plan->watermark, 1);
-        EXPECT_LE(plan->watermark, 16);
+        EXPECT_LE(plan->watermark, 16) << hz; // half the FIFO stays free for a late service
         EXPECT_GE(plan->native_hz, hz);
-        if (plan->native_hz >= 20 * 16) {
-            EXPECT_EQ(plan->watermark, 16);
-        } else if (plan->native_hz >= 20) {
-            EXPECT_NEAR(plan->service_hz, 20.0, 5.0) << hz;
+        if (plan->integer_ratio && plan->watermark < 16) {
+            EXPECT_EQ(plan->watermark % static_cast<int>(plan->averaging), 0) << hz;
+            EXPECT_LE(plan->service_hz, kMaxServiceHz) << hz;
+        }
+        if (hz <= kMaxServiceHz && plan->integer_ratio) {
+            EXPECT_DOUBLE_EQ(plan->service_hz, hz) << hz; // one interrupt per output sample
         }
     }
+    for (const auto& [hz, watermark] : { std::pair { 200, 2 }, { 800, 8 }, { 1600, 16 }, { 3200, 16 } }) {
+        auto plan = plan_rate(hz);
+        ASSERT_TRUE(plan.ok());
+        EXPECT_EQ(plan->watermark, watermark) << hz;
+    }
+    auto thirty = plan_rate(30); // blocks of 3 and 4 device samples at 100 Hz
+    ASSERT_TRUE(thirty.ok());
+    EXPECT_EQ(thirty->watermark, 3);
 }
 
 TEST(RatePlanTest, RatesOutsideTheRangeAreRejected)

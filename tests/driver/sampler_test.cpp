@@ -109,7 +109,7 @@ TEST_F(SamplerTest, StreamsFortyHertzFromTwoHundredAveragedByFive)
     EXPECT_DOUBLE_EQ(status.plan.native_hz, 200);
     EXPECT_EQ(status.plan.output_hz, 40);
     EXPECT_DOUBLE_EQ(status.plan.averaging, 5);
-    EXPECT_EQ(status.plan.watermark, 10);
+    EXPECT_EQ(status.plan.watermark, 5);
     EXPECT_EQ(status.range_g, 2);
     EXPECT_TRUE(status.full_resolution);
     EXPECT_DOUBLE_EQ(status.lsb_per_g, 256);
@@ -118,10 +118,10 @@ TEST_F(SamplerTest, StreamsFortyHertzFromTwoHundredAveragedByFive)
     EXPECT_EQ(status.counters.reinits, 0u);
     EXPECT_EQ(status.counters.overruns, 0u);
     EXPECT_EQ(status.interrupt_name, sim.int_line(1).name());
-    EXPECT_GT(status.counters.interrupts, 30u); // ~20 Hz watermark interrupts
-    // The register table written for 40 Hz: 200 Hz, stream mode with watermark 10.
+    EXPECT_GT(status.counters.interrupts, 70u); // a watermark interrupt per output sample
+    // The register table written for 40 Hz: 200 Hz, stream mode with watermark 5.
     EXPECT_EQ(sim.peek(0x2C), 0x0B);
-    EXPECT_EQ(sim.peek(0x38), 0x80 | 10);
+    EXPECT_EQ(sim.peek(0x38), 0x80 | 5);
     EXPECT_EQ(sim.peek(0x2E), 0x03);
 }
 
@@ -175,10 +175,10 @@ TEST_F(SamplerTest, TimestampsAreSteadyAndMonotonicOverFifoBatches)
 TEST_F(SamplerTest, NoDeviceSampleLostAcrossDelaysUpToTheFifoDepth)
 {
     start();
-    // The watermark interrupt comes at 10 entries; the 32-entry FIFO then has room for 22 more,
-    // 110 ms at 200 Hz. Answer every interrupt after a random latency of up to 105 ms.
+    // The watermark interrupt comes at 5 entries; the 32-entry FIFO then has room for 27 more,
+    // 135 ms at 200 Hz. Answer every interrupt after a random latency of up to 130 ms.
     std::mt19937 rng(7);
-    std::uniform_int_distribution<int64_t> latency(0, 105);
+    std::uniform_int_distribution<int64_t> latency(0, 130);
     for (int i = 0; i < 80; ++i) {
         while (!sim.int_line(1).level()) {
             clock.advance_ns(kMs);
@@ -415,8 +415,14 @@ TEST_F(SamplerTest, NonIntegerRatioUsesTimeBins)
         device += s.averaged;
     }
     EXPECT_NEAR(static_cast<double>(device) / static_cast<double>(samples.size()), 100.0 / 30, 0.05);
-    for (size_t i = 1; i < samples.size(); ++i)
-        EXPECT_NEAR(static_cast<double>(samples[i].mono_ns - samples[i - 1].mono_ns), 1e9 / 30, 6e6);
+    // A sample is stamped with its newest device sample, so blocks of 3 and 4 space them 30 or 40 ms
+    // apart, and 1/30 s on average.
+    for (size_t i = 1; i < samples.size(); ++i) {
+        const double dt = static_cast<double>(samples[i].mono_ns - samples[i - 1].mono_ns);
+        EXPECT_NEAR(dt, 1e9 / 100 * samples[i].averaged, 0.1e6) << i;
+    }
+    const double span = static_cast<double>(samples.back().mono_ns - samples.front().mono_ns);
+    EXPECT_NEAR(span / static_cast<double>(samples.size() - 1), 1e9 / 30, 0.5e6);
 }
 
 TEST_F(SamplerTest, RangeAndResolutionReachTheDeviceAndTheStatus)
@@ -485,7 +491,7 @@ TEST(SamplerThreadTest, PollsTheFifoOnATimerWithoutAnInterruptPin)
     SamplerConfig config;
     config.output_hz = 50;
     Sampler sampler(sim, config, clock, ring, nullptr);
-    EXPECT_EQ(sampler.status().interrupt_name, "timer 25 Hz"); // 50 Hz native, watermark 2
+    EXPECT_EQ(sampler.status().interrupt_name, "timer 50 Hz"); // 50 Hz native, watermark 1
     std::jthread thread([&](std::stop_token stop) { sampler.run(stop); });
     for (int i = 0; i < 2000 && ring.next_position() < 10; ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
