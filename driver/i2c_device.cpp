@@ -11,6 +11,18 @@ void sleep_for_ns(int64_t ns)
 {
     if (ns <= 0)
         return;
+    // A nanosleep this short (the FIFO read gap is 5 us) costs a context switch and the default
+    // timer slack of 50 us, far more than the wait itself: spin on the clock instead.
+    constexpr int64_t kSpinBelowNs = 20'000;
+    if (ns <= kSpinBelowNs) {
+        timespec now {};
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        const int64_t end = now.tv_sec * 1'000'000'000LL + now.tv_nsec + ns;
+        do
+            clock_gettime(CLOCK_MONOTONIC, &now);
+        while (now.tv_sec * 1'000'000'000LL + now.tv_nsec < end);
+        return;
+    }
     timespec ts { static_cast<time_t>(ns / 1'000'000'000), static_cast<long>(ns % 1'000'000'000) };
     while (clock_nanosleep(CLOCK_MONOTONIC, 0, &ts, &ts) == EINTR) { }
 }

@@ -67,12 +67,17 @@ Result<std::optional<int64_t>> SimulatedInterruptLine::consume()
         return Error(EBADF, name_ + ": no descriptor");
     std::lock_guard lock(device_.mutex_);
     uint64_t count = 0;
-    if (::read(fd_, &count, sizeof count) < 0 && errno != EAGAIN)
-        return Error::from_errno(errno, name_ + ": read");
-    if (timer_driven_)
-        armed_for_ns_ = -2; // unknown whether it fired: make the rearm below set it either way
+    if (::read(fd_, &count, sizeof count) < 0) {
+        if (errno != EAGAIN)
+            return Error::from_errno(errno, name_ + ": read");
+    } else if (timer_driven_) {
+        armed_for_ns_ = -1; // it fired, and a one-shot timer disarms itself
+    }
     const int64_t now = device_.clock_.now_ns();
+    // An edge found now is taken by this call: no need to make the descriptor readable for it.
+    consuming_ = true;
     device_.update_locked(now);
+    consuming_ = false;
     std::optional<int64_t> edge = pending_edge_ns_;
     pending_edge_ns_.reset();
     if (!timer_driven_) {
@@ -419,7 +424,7 @@ Status SimulatedAdxl345::transfer(uint8_t address, std::span<const uint8_t> tx, 
         overrun_ = false;
     }
     refresh_pins_locked(now);
-    rearm_lines_locked(now);
+    rearm_lines_locked(now, data_read && tx.size() <= 1);
     return {};
 }
 
@@ -435,7 +440,9 @@ void SimulatedAdxl345::refresh_pins_locked(int64_t t_ns)
         if (level && !line->level_) {
             line->pending_edge_ns_ = t_ns;
             ++line->edges_;
-            if (line->timer_driven_) {
+            if (line->consuming_) {
+                // consume() takes it directly.
+            } else if (line->timer_driven_) {
                 // Fire at once: an absolute time in the past expires immediately.
                 itimerspec spec {};
                 spec.it_value.tv_nsec = 1;
@@ -474,7 +481,7 @@ std::optional<int64_t> SimulatedAdxl345::predict_next_edge_locked(int pin, int64
     return tick_origin_ns_ + static_cast<int64_t>(ticks_done_ + ticks) * period_ns_locked();
 }
 
-void SimulatedAdxl345::rearm_lines_locked(int64_t now_ns)
+void SimulatedAdxl345::rearm_lines_locked(int64_t now_ns, bool popping)
 {
     for (SimulatedInterruptLine* line : { int1_.get(), int2_.get() }) {
         if (!line || !line->timer_driven_ || line->fd_ < 0)
@@ -484,6 +491,11 @@ void SimulatedAdxl345::rearm_lines_locked(int64_t now_ns)
         const auto next = predict_next_edge_locked(line->pin_, now_ns);
         const int64_t want = next ? std::max<int64_t>(*next, 1) : -1;
         if (want == line->armed_for_ns_)
+            continue;
+        // Draining the FIFO moves the edge later at every entry: keep the earlier time armed (the next
+        // register access re-arms; at worst the line fires early and consume() finds no edge) rather
+        // than pay a timerfd_settime per entry.
+        if (popping && want > 0 && line->armed_for_ns_ > now_ns && want > line->armed_for_ns_)
             continue;
         itimerspec spec {};
         if (want > 0) {

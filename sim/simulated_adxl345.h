@@ -71,6 +71,7 @@ private:
     std::optional<int64_t> pending_edge_ns_;
     uint64_t edges_ = 0;
     int64_t armed_for_ns_ = -1;
+    bool consuming_ = false; // inside consume(): an edge found is returned, not signalled
 };
 
 class SimulatedAdxl345 final : public driver::I2cBus {
@@ -157,7 +158,8 @@ private:
     uint8_t read_register_locked(uint8_t reg) const;
     void refresh_status_locked();
     void refresh_pins_locked(int64_t t_ns);
-    void rearm_lines_locked(int64_t now_ns);
+    // `popping`: the transfer only read FIFO data, which moves the next edge later, never earlier.
+    void rearm_lines_locked(int64_t now_ns, bool popping = false);
     std::optional<int64_t> predict_next_edge_locked(int pin, int64_t now_ns) const;
     int64_t period_ns_locked() const;
     bool measuring_locked() const;
