@@ -1,6 +1,6 @@
 // acceld under load, measured from outside: the real daemon on the simulated sensor, N watchers on its
-// socket. Prints CPU per second (utime + stime from /proc), resident memory, the latency from each
-// sample's timestamp ("mono", the middle of its averaging block) to its receipt here (p50, p99), and
+// socket. Prints CPU per second (from the scheduler's accounting), resident memory, the latency from each
+// sample's timestamp ("mono", when its newest device sample was measured) to its receipt here (p50, p99), and
 // samples lost (seq gaps and "dropped" fields). Asserts nothing.
 // Usage: daemon_bench [SECONDS per case, default 10]
 #include <algorithm>
@@ -26,6 +26,7 @@
 #include <unistd.h>
 
 #include "common/clock.h"
+#include "common/process_cpu.h"
 
 extern char** environ;
 
@@ -55,19 +56,10 @@ int connect_to(const std::string& path)
     return fd;
 }
 
-// utime + stime in clock ticks, and VmRSS in KiB.
-void proc_figures(pid_t pid, long long& ticks, long& rss_kib)
+// CPU seconds (exact, see common/process_cpu.h), and VmRSS in KiB.
+void proc_figures(pid_t pid, double& cpu_s, long& rss_kib)
 {
-    std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
-    std::string s;
-    std::getline(stat, s); // one line
-    const size_t close = s.rfind(')');
-    std::istringstream rest(s.substr(close + 2));
-    std::string field;
-    std::vector<std::string> f;
-    while (rest >> field)
-        f.push_back(field);
-    ticks = f.size() > 12 ? std::stoll(f[11]) + std::stoll(f[12]) : 0; // fields 14 and 15
+    cpu_s = acceld::process_cpu_seconds(pid);
     std::ifstream status("/proc/" + std::to_string(pid) + "/status");
     for (std::string line; std::getline(status, line);) {
         if (line.rfind("VmRSS:", 0) == 0)
@@ -112,7 +104,7 @@ Result run_case(int rate_hz, int watchers, double seconds)
     }
     acceld::MonotonicClock clock;
     std::vector<double> latency_ms;
-    long long t0 = 0, t1 = 0;
+    double t0 = 0, t1 = 0;
     long rss = 0;
     // The first second (the backlog since connecting, start-up) is read but not measured.
     const int64_t start = clock.now_ns() + kNsPerSecondBench;
@@ -166,8 +158,7 @@ Result run_case(int rate_hz, int watchers, double seconds)
     proc_figures(pid, t1, rss);
     const double elapsed = static_cast<double>(clock.now_ns() - start) / 1e9;
     Result r;
-    r.cpu_percent
-        = 100.0 * static_cast<double>(t1 - t0) / static_cast<double>(sysconf(_SC_CLK_TCK)) / elapsed;
+    r.cpu_percent = 100.0 * (t1 - t0) / elapsed;
     r.rss_kib = rss;
     std::sort(latency_ms.begin(), latency_ms.end());
     if (!latency_ms.empty()) {

@@ -22,6 +22,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "common/process_cpu.h"
+
 #ifndef ACCELD_PATH
 #error "ACCELD_PATH must name the acceld executable"
 #endif
@@ -246,21 +248,7 @@ int Daemon::open_fds() const
 
 double Daemon::cpu_seconds() const
 {
-    const std::string stat = read_file("/proc/" + std::to_string(pid_) + "/stat");
-    const size_t close_paren = stat.rfind(')');
-    if (close_paren == std::string::npos)
-        return -1;
-    std::istringstream in(stat.substr(close_paren + 2));
-    std::string field;
-    // After the name: state(3) ... utime is field 14, stime 15 (1-based in proc(5)).
-    unsigned long utime = 0, stime = 0;
-    for (int i = 3; i <= 15 && in >> field; ++i) {
-        if (i == 14)
-            utime = std::stoul(field);
-        if (i == 15)
-            stime = std::stoul(field);
-    }
-    return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+    return process_cpu_seconds(pid_);
 }
 
 // ----- Client -----------------------------------------------------------------------------------

@@ -70,7 +70,7 @@ public:
     // /proc readings of the daemon process.
     long rss_kib() const;
     int open_fds() const;
-    double cpu_seconds() const; // utime + stime
+    double cpu_seconds() const; // exact, summed over its threads (common/process_cpu.h)
 
 private:
     const TempDir& dir_;
