@@ -317,6 +317,12 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
                 return v > 9.7 && v < 9.9 ? "" : "must be the local gravity in m/s^2 (9.7..9.9)";
             })))
             return s.error();
+        if (!(s = t.read("realtime_priority", c.realtime_priority, [](int v) {
+                return v >= 0 && v <= 99
+                    ? ""
+                    : "must be a SCHED_FIFO priority in 1..99, or 0 for normal scheduling";
+            })))
+            return s.error();
         if (!(s = t.finish()))
             return s.error();
         c.address = static_cast<uint8_t>(address);

@@ -1,10 +1,13 @@
 // See sensor_runtime.h.
 #include "daemon/sensor_runtime.h"
 
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <thread>
 
+#include <pthread.h>
+#include <sched.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
 
@@ -179,6 +182,19 @@ Status SensorRuntime::start()
         return {};
     Impl* impl = impl_.get();
     impl_->thread = std::jthread([impl](std::stop_token stop) { impl->loop(stop); });
+    // The sampler thread alone runs SCHED_FIFO: a busy system or a burst of client work then delays no
+    // FIFO service, and waking the main loop for each sample does not preempt the sampler.
+    if (const int priority = impl_->config.sensor.realtime_priority; priority > 0) {
+        sched_param param {};
+        param.sched_priority = priority;
+        if (const int rc = pthread_setschedparam(impl_->thread.native_handle(), SCHED_FIFO, &param); rc == 0)
+            log::info("sampler thread: SCHED_FIFO priority " + std::to_string(priority));
+        else
+            log::notice("sampler thread: normal scheduling, as SCHED_FIFO priority "
+                + std::to_string(priority) + " was refused (" + std::strerror(rc)
+                + "): it needs CAP_SYS_NICE or LimitRTPRIO=" + std::to_string(priority)
+                + ", or set sensor.realtime_priority = 0");
+    }
     return {};
 }
 

@@ -32,6 +32,7 @@ rate_hz = 100
 ring_capacity = 1024
 mount_matrix = "0, 1, 0; -1, 0, 0; 0, 0, 1"
 gravity = 9.81
+realtime_priority = 0
 [interrupt]
 chip = "pinctrl-rp1"
 line = "GPIO17"
@@ -63,6 +64,7 @@ move_s = 0.5
     EXPECT_FALSE(c->sensor.full_resolution);
     EXPECT_EQ(c->sensor.rate_hz, 100);
     EXPECT_EQ(c->sensor.ring_capacity, 1024u);
+    EXPECT_EQ(c->sensor.realtime_priority, 0);
     EXPECT_EQ(c->sensor.mount(0, 1), 1.0);
     EXPECT_EQ(c->sensor.mount(1, 0), -1.0);
     EXPECT_EQ(c->interrupt.chip, "pinctrl-rp1");
@@ -101,6 +103,8 @@ INSTANTIATE_TEST_SUITE_P(All, ConfigErrors,
         BadCase { "[sensorz]\n", "acceld.toml:1: sensorz: unknown key" },
         BadCase { "[sensor]\naddress = \"0x53\"\n", "acceld.toml:2: sensor.address: expected an integer" },
         BadCase { "[sensor]\naddress = 0x80\n", "acceld.toml:2: sensor.address: must be a 7-bit" },
+        BadCase { "[sensor]\nrealtime_priority = 100\n",
+            "acceld.toml:2: sensor.realtime_priority: must be a SCHED_FIFO priority" },
         BadCase { "[sensor]\nmount_matrix = \"1,0,0; 1,0,0; 0,0,1\"\n",
             "acceld.toml:2: sensor.mount_matrix: row 2 repeats row 1" },
         BadCase { "[socket]\nmax_clients = 0\n", "acceld.toml:2: socket.max_clients" },
@@ -172,6 +176,7 @@ TEST(Config, ShippedFileHoldsTheDefaults)
     EXPECT_EQ(shipped->sensor.ring_capacity, d.sensor.ring_capacity);
     EXPECT_EQ(shipped->sensor.mount_matrix, d.sensor.mount_matrix);
     EXPECT_EQ(shipped->sensor.gravity, d.sensor.gravity);
+    EXPECT_EQ(shipped->sensor.realtime_priority, d.sensor.realtime_priority);
     EXPECT_EQ(shipped->interrupt.chip, d.interrupt.chip);
     EXPECT_EQ(shipped->interrupt.pin, d.interrupt.pin);
     EXPECT_EQ(shipped->socket.path, d.socket.path);
