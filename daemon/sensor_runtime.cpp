@@ -247,6 +247,11 @@ bool SensorRuntime::absent() const
     return impl_->sampler->status().state == driver::SamplerState::kAbsent;
 }
 
+bool SensorRuntime::data_stuck() const
+{
+    return impl_->sampler->status().data_stuck;
+}
+
 double SensorRuntime::output_hz() const
 {
     return impl_->config.sensor.rate_hz;
@@ -324,6 +329,7 @@ nlohmann::json SensorRuntime::status_json() const
         { "address", address },
         { "devid", st.devid ? nlohmann::json(devid) : nlohmann::json(nullptr) },
         { "last_error", st.last_error },
+        { "data_stuck", st.data_stuck },
         { "interrupt", st.interrupt_name },
         { "rate_hz", st.plan.output_hz },
         { "native_hz", st.plan.native_hz },

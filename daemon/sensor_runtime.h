@@ -57,6 +57,7 @@ public:
     SensorIdentity identity() const;
     std::string state() const; // the sampler's state name ("streaming", "absent", ...)
     bool absent() const;
+    bool data_stuck() const; // samples flow but repeat one value (driver::SamplerStatus::data_stuck)
     double output_hz() const;
 
     // The simulated device (--simulate, --replay): turn it to a pose, start the replay.

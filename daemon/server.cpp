@@ -1066,7 +1066,9 @@ struct Server::Impl {
     void update_status_line(bool force)
     {
         std::string line = "sensor " + sensor.state();
-        if (samples_flowing())
+        if (sensor.data_stuck())
+            line += ", data stuck";
+        else if (samples_flowing())
             line += " at " + std::to_string(config.sensor.rate_hz) + " Hz";
         line += store.active() ? ", calibrated" : ", uncalibrated";
         line += ", " + std::to_string(clients.size()) + " client" + (clients.size() == 1 ? "" : "s");
@@ -1088,8 +1090,10 @@ struct Server::Impl {
 
     void on_watchdog()
     {
-        // Only a daemon whose samples flow (or that knows the sensor is absent) is healthy.
-        if (samples_flowing() || sensor.absent())
+        // Only a daemon whose samples flow and carry measurements (or that knows the sensor is absent)
+        // is healthy: repeated identical samples or a bus that times out are faults of unknown cause,
+        // which a restart may cure.
+        if ((samples_flowing() && !sensor.data_stuck()) || sensor.absent())
             sd_notify(0, "WATCHDOG=1");
     }
 };

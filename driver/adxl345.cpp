@@ -157,8 +157,10 @@ Result<uint8_t> Adxl345::read(Register r)
 Result<uint8_t> Adxl345::probe()
 {
     auto devid = read(Register::DEVID);
+    last_devid_.reset();
     if (!devid)
         return devid.error();
+    last_devid_ = *devid;
     if (*devid != reg::kDevId)
         return Error(ENODEV,
             "DEVID at 0x00 of " + where() + " reads " + hex2(*devid) + ", expected " + hex2(reg::kDevId)

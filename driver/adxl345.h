@@ -93,6 +93,8 @@ public:
 
     // Reads DEVID; anything but 0xE5 is an error that says what was read where.
     Result<uint8_t> probe();
+    // The DEVID the last probe() read; nullopt when its transfer failed (nothing answered).
+    std::optional<uint8_t> last_devid() const { return last_devid_; }
     // Enters standby, clears the FIFO, writes the register table, then reads it back.
     Status configure(const Adxl345Config& config);
     // Reads every register of the configuration in force back; a difference is an error (EIO) that
@@ -134,6 +136,7 @@ private:
     std::optional<Adxl345Config> config_;
     RegisterTable table_ {};
     bool mismatch_ = false;
+    std::optional<uint8_t> last_devid_;
     uint64_t overruns_ = 0;
     int64_t last_data_read_ns_ = 0;
 };

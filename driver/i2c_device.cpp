@@ -32,6 +32,12 @@ bool is_transient_i2c_error(int code)
     return code == EREMOTEIO || code == EIO || code == ETIMEDOUT || code == EAGAIN;
 }
 
+bool is_absence_error(int code)
+{
+    return code == EREMOTEIO || code == ENXIO || code == ENOENT || code == ENODEV || code == EACCES
+        || code == EPERM;
+}
+
 I2cDevice::I2cDevice(I2cBus& bus, uint8_t address, RetryPolicy retry, SleepFunction sleep)
     : bus_(bus)
     , address_(address)

@@ -31,6 +31,10 @@ struct I2cCounters {
 
 // EREMOTEIO (NACK), EIO, ETIMEDOUT and EAGAIN are worth another attempt; anything else is not.
 bool is_transient_i2c_error(int code);
+// Errors that mean nothing is there to talk to: a NACK of the address (EREMOTEIO, or ENXIO from some
+// adapters), no bus device node or adapter (ENOENT, ENODEV), no permission to open it (EACCES, EPERM).
+// A timeout or EIO is not one: something is there, and misbehaving.
+bool is_absence_error(int code);
 
 class I2cDevice {
 public:

@@ -193,6 +193,7 @@ void Sampler::publish()
     }
     published_.devid = devid_;
     published_.last_sample_ns = last_output_ns_;
+    published_.data_stuck = data_stuck_;
     published_.next_seq = next_seq_;
     published_.counters = counters_;
 }
@@ -313,10 +314,10 @@ void Sampler::try_init(int64_t now)
     auto devid = device_.probe();
     if (!devid) {
         ++counters_.probe_failures;
-        if (devid.error().code() == ENODEV) {
-            // Something answers, but not an ADXL345 (or a glitched one): keep trying, as for absence.
-            auto raw = device_.device().read_register(adxl345::address_of(adxl345::Register::DEVID));
-            devid_ = raw ? std::optional<uint8_t>(*raw) : std::nullopt;
+        devid_ = device_.last_devid();
+        if (devid_ || !is_absence_error(devid.error().code())) {
+            // Something answers, but not as an ADXL345 (another part, a glitched one), or the bus
+            // misbehaves (timeouts): a fault of unknown cause, tried again as for absence.
             note_error(devid.error());
             state_ = SamplerState::kFault;
             next_attempt_ns_ = now + config_.reprobe_interval_ns;
@@ -493,6 +494,7 @@ void Sampler::add_device_sample(const RawSample& sample, int64_t t_ns)
     if (sample != last_raw_ || counters_.device_samples == 1) {
         last_raw_ = sample;
         same_since_ns_ = static_cast<double>(t_ns);
+        data_stuck_ = false;
     }
     for (size_t axis = 0; axis < 3; ++axis) {
         const int v = sample.counts[axis];
@@ -537,6 +539,7 @@ void Sampler::periodic(int64_t now)
             = last_device_ns_ - same_since_ns_ >= static_cast<double>(stuck_window_ns_);
         const bool silent_too_long = now - last_data_ns_ >= stuck_window_ns_;
         if (identical_too_long || silent_too_long) {
+            data_stuck_ = data_stuck_ || identical_too_long;
             enter_fault(ReinitCause::kStuckData,
                 Error(EIO,
                     identical_too_long ? "the ADXL345 at " + device_.where() + " repeats the same sample"

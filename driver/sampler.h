@@ -92,6 +92,9 @@ struct SamplerStatus {
     double lsb_per_g = 0;
     std::string interrupt_name;
     int64_t last_sample_ns = 0; // mono_ns of the newest output sample (0: none yet)
+    // The device repeated one sample for too long and has not delivered a different one since: its
+    // samples flow but carry no measurement.
+    bool data_stuck = false;
     uint64_t next_seq = 0;
     SamplerCounters counters;
 };
@@ -188,6 +191,7 @@ private:
     int full_scale_ = 0;
     RawSample last_raw_ {};
     double same_since_ns_ = 0; // timestamp of the first of a run of identical samples
+    bool data_stuck_ = false; // see SamplerStatus::data_stuck
     int64_t stuck_window_ns_ = 0;
     int64_t last_data_ns_ = 0; // clock time device samples last arrived
     std::array<RawSample, adxl345::kFifoDepth> fifo_buffer_ {};

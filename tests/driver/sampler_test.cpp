@@ -340,11 +340,15 @@ TEST_F(SamplerTest, StuckDataForcesAReinit)
 {
     start();
     run_for(500 * kMs);
+    EXPECT_FALSE(sampler->status().data_stuck);
     sim.set_stuck(true);
     run_for(1200 * kMs);
     EXPECT_GE(reinits(ReinitCause::kStuckData), 1u);
     EXPECT_NE(sampler->status().last_error.find("repeats the same sample"), std::string::npos)
         << sampler->status().last_error;
+    run_for(1500 * kMs); // streaming again between re-inits, still stuck
+    EXPECT_TRUE(sampler->status().data_stuck);
+    EXPECT_GE(reinits(ReinitCause::kStuckData), 2u);
     sim.set_stuck(false);
     const int64_t took = run_until_streaming(2 * kNsPerSecond);
     ASSERT_GE(took, 0);
@@ -353,6 +357,26 @@ TEST_F(SamplerTest, StuckDataForcesAReinit)
     expect_streaming_resumes();
     run_for(2 * kNsPerSecond);
     EXPECT_EQ(reinits(ReinitCause::kStuckData), stuck_reinits); // healthy data: no more re-inits
+    EXPECT_FALSE(sampler->status().data_stuck);
+}
+
+TEST_F(SamplerTest, BusThatOnlyTimesOutIsAFaultNotAnAbsentSensor)
+{
+    start();
+    run_for(500 * kMs);
+    sim.inject_timeouts(1'000'000);
+    run_for(2 * kNsPerSecond);
+    const SamplerStatus during = sampler->status();
+    EXPECT_EQ(during.state, SamplerState::kFault) << during.state_name;
+    EXPECT_EQ(reinits(ReinitCause::kAbsent), 0u);
+    EXPECT_GE(reinits(ReinitCause::kI2cErrors), 1u);
+    EXPECT_NE(during.last_error.find("Connection timed out"), std::string::npos) << during.last_error;
+    EXPECT_GE(during.counters.probe_failures, 3u); // probed again twice a second
+    sim.inject_timeouts(0);
+    const int64_t took = run_until_streaming(2 * kNsPerSecond);
+    ASSERT_GE(took, 0);
+    EXPECT_LE(took, kNsPerSecond);
+    expect_streaming_resumes();
 }
 
 TEST_F(SamplerTest, VanishedDeviceIsAbsentAndReturnsWithinASecond)

@@ -256,10 +256,8 @@ TEST_F(HardeningFaults, WrongDevidStopsSamplingWithoutFeedingTheWatchdogAndRecov
     held_fault("devid", false, "reinits", "DEVID");
 }
 
-// Disabled while the watchdog is fed whenever samples arrive: a stuck sensor's repeated samples keep
-// feeding it (server.cpp, on_watchdog should also require the sampler not to report stuck data).
-// Run with --gtest_also_run_disabled_tests.
-TEST_F(HardeningFaults, DISABLED_StuckDataIsDetectedWithoutFeedingTheWatchdogAndRecovers)
+// Repeated identical samples flow, but carry no measurement: the watchdog is not fed while they last.
+TEST_F(HardeningFaults, StuckDataIsDetectedWithoutFeedingTheWatchdogAndRecovers)
 {
     REQUIRE_FAULT_CONTROL();
     held_fault("stuck", false, "reinits", "stuck");
@@ -273,10 +271,9 @@ TEST_F(HardeningFaults, LongNackStormReadsAsAbsentAndRecovers)
     held_fault("nack", true, "i2c_errors", "absent");
 }
 
-// A bus that times out on every transfer is a fault of unknown cause: no watchdog while it lasts.
-// Disabled while a bus that times out reads as an absent sensor, and an absent sensor feeds the
-// watchdog; only a NACK at the address should mean "absent". Run with --gtest_also_run_disabled_tests.
-TEST_F(HardeningFaults, DISABLED_LongTimeoutStormStopsTheWatchdogAndRecovers)
+// A bus that times out on every transfer is a fault of unknown cause, not an absent sensor (only a
+// NACK at the address means that): no watchdog while it lasts.
+TEST_F(HardeningFaults, LongTimeoutStormStopsTheWatchdogAndRecovers)
 {
     REQUIRE_FAULT_CONTROL();
     held_fault("timeout", false, "i2c_errors", "timed out");
