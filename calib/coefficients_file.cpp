@@ -1,9 +1,12 @@
 // JSON encoding of the coefficients; nlohmann's exceptions are caught here and become Errors.
 #include "calib/coefficients_file.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <ctime>
+#include <filesystem>
 #include <set>
 
 #include <Eigen/Dense>
@@ -359,6 +362,26 @@ Status save_coefficients(const std::string& path, const CoefficientsFile& file)
     if (::fsync(dfd.get()) != 0)
         return Error::from_errno(errno, "syncing directory " + dir);
     return {};
+}
+
+int remove_interrupted_saves(const std::string& path)
+{
+    const size_t slash = path.rfind('/');
+    const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+    const std::string prefix = (slash == std::string::npos ? path : path.substr(slash + 1)) + ".";
+    std::error_code ec;
+    int removed = 0;
+    for (auto it = std::filesystem::directory_iterator(dir, ec);
+         !ec && it != std::filesystem::directory_iterator(); it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        const bool temporary = name.size() == prefix.size() + 6 && name.compare(0, prefix.size(), prefix) == 0
+            && std::all_of(name.begin() + static_cast<std::ptrdiff_t>(prefix.size()), name.end(),
+                [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0; });
+        std::error_code rm;
+        if (temporary && it->is_regular_file(rm) && std::filesystem::remove(it->path(), rm))
+            ++removed;
+    }
+    return removed;
 }
 
 Result<CoefficientsFile> load_coefficients(const std::string& path)

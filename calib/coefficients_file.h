@@ -50,6 +50,10 @@ Result<CoefficientsFile> parse_coefficients(std::string_view text, std::string_v
 // directory: a crash leaves either the old file or the new one, never a mixture.
 Status save_coefficients(const std::string& path, const CoefficientsFile& file);
 
+// Removes the temporary files (`path` + "." + six mkstemp characters) that saves killed before their
+// rename left beside `path`; returns how many. Call it only while no save to `path` runs.
+int remove_interrupted_saves(const std::string& path);
+
 // Refuses files larger than kMaxCoefficientsBytes; a missing file gives ENOENT.
 Result<CoefficientsFile> load_coefficients(const std::string& path);
 

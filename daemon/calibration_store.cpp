@@ -9,6 +9,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "daemon/log.h"
+
 namespace acceld::daemon {
 namespace {
 
@@ -61,6 +63,10 @@ calib::SensorIdentity CalibrationStore::to_calib_identity(const SensorIdentity& 
 std::string CalibrationStore::load(const SensorIdentity& sensor)
 {
     active_.reset();
+    // Loads happen at start and on SIGHUP, never during a save: what a killed save left is garbage.
+    if (const int removed = calib::remove_interrupted_saves(path_); removed > 0)
+        log::notice("removed " + std::to_string(removed) + " temporary file" + (removed == 1 ? "" : "s")
+            + " left beside " + path_ + " by an interrupted save");
     auto loaded = calib::load_coefficients(path_);
     if (!loaded) {
         const int code = loaded.error().code();

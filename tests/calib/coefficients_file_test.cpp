@@ -104,6 +104,29 @@ TEST_F(CoefficientsFileTest, SaveReplacesAtomicallyAndLeavesNoTemporaryFile)
     EXPECT_FALSE(save_coefficients(path("no/such/dir/cal.json"), f).ok());
 }
 
+TEST_F(CoefficientsFileTest, TemporariesOfInterruptedSavesAreRemovedAndNothingElse)
+{
+    ASSERT_TRUE(save_coefficients(path("calibration.json"), example()).ok());
+    const char* temporaries[] = { "calibration.json.a1B2c3", "calibration.json.ZZZZZZ" };
+    const char* kept[] = { "calibration.json", "calibration.json.corrupt-20261214T050000Z",
+        "calibration.json.12345", "calibration.json.abc-ef", "other.json.a1B2c3", "calibration.jsonXa1B2c3" };
+    for (const char* name : temporaries)
+        std::ofstream(path(name)) << "{\"half\":";
+    for (const char* name : kept)
+        if (!std::filesystem::exists(path(name)))
+            std::ofstream(path(name)) << "x";
+    std::filesystem::create_directory(path("calibration.json.dir123")); // not a file: left alone
+    EXPECT_EQ(remove_interrupted_saves(path("calibration.json")), 2);
+    for (const char* name : temporaries)
+        EXPECT_FALSE(std::filesystem::exists(path(name))) << name;
+    for (const char* name : kept)
+        EXPECT_TRUE(std::filesystem::exists(path(name))) << name;
+    EXPECT_TRUE(std::filesystem::is_directory(path("calibration.json.dir123")));
+    EXPECT_TRUE(load_coefficients(path("calibration.json")).ok());
+    EXPECT_EQ(remove_interrupted_saves(path("calibration.json")), 0);
+    EXPECT_EQ(remove_interrupted_saves(path("missing-dir/calibration.json")), 0);
+}
+
 TEST_F(CoefficientsFileTest, MissingAndHugeFilesAreRefused)
 {
     auto missing = load_coefficients(path("none.json"));

@@ -91,6 +91,10 @@ TEST(HardeningPersistence, KillNineDuringSavesAlwaysLeavesAnIntactOldOrNewFile)
         leftovers += name != "calibration.json" ? 1 : 0;
     std::printf("trials %d: old/new %d/%d, temporary files left by interrupted saves: %d\n", kTrials, saw_v0,
         saw_v1, leftovers);
+    // What the daemon does with them when it loads the calibration at start.
+    EXPECT_EQ(calib::remove_interrupted_saves(path), leftovers);
+    EXPECT_EQ(list_dir(dir.path()), std::vector<std::string> { "calibration.json" });
+    EXPECT_TRUE(calib::load_coefficients(path).ok());
 }
 
 // A valid file to start from, so that each hostile variant differs in one thing.
@@ -168,6 +172,7 @@ TEST(HardeningPersistence, HostileCalibrationFilesAtStartAreReportedKeptAsideAnd
         Daemon daemon(dir);
         ::mkdir(daemon.state_dir().c_str(), 0755);
         write_file(daemon.state_dir() + "/calibration.json", hostile.text);
+        write_file(daemon.state_dir() + "/calibration.json.Q7xk2P", "{\"method\":"); // a killed save's
         std::string error;
         ASSERT_TRUE(daemon.start(error)) << error;
 
@@ -202,6 +207,7 @@ TEST(HardeningPersistence, HostileCalibrationFilesAtStartAreReportedKeptAsideAnd
             }
         }
         EXPECT_EQ(kept, 1);
+        EXPECT_EQ(list_dir(daemon.state_dir()).size(), 1u) << "the killed save's temporary file is gone";
         std::printf("%-20s -> %s\n", hostile.name, report.c_str());
         EXPECT_EQ(daemon.stop(), 0);
     }
