@@ -9,7 +9,12 @@ if(ACCELD_PKGCONFIG_UNITDIR AND CMAKE_INSTALL_PREFIX STREQUAL "/usr")
 else()
   set(default_unitdir ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
 endif()
-set(ACCELD_SYSTEMD_UNITDIR ${default_unitdir} CACHE PATH "Where the systemd units are installed")
+# The default follows CMAKE_INSTALL_PREFIX when it changes (the package is built from a tree first
+# configured for /usr/local), unless the directory was set by hand.
+if(NOT DEFINED ACCELD_SYSTEMD_UNITDIR OR ACCELD_SYSTEMD_UNITDIR STREQUAL ACCELD_SYSTEMD_UNITDIR_DEFAULT)
+  set(ACCELD_SYSTEMD_UNITDIR ${default_unitdir} CACHE PATH "Where the systemd units are installed" FORCE)
+endif()
+set(ACCELD_SYSTEMD_UNITDIR_DEFAULT ${default_unitdir} CACHE INTERNAL "")
 
 set(ACCELD_BINDIR ${CMAKE_INSTALL_FULL_BINDIR})
 set(ACCELD_CONFDIR ${CMAKE_INSTALL_FULL_SYSCONFDIR}/acceld)
