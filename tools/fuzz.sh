@@ -7,6 +7,7 @@
 #                                           coefficients recording (default: all)
 # Environment: FUZZ_BUILD_DIR (default build-fuzz), FUZZ_LOG_DIR (default $FUZZ_BUILD_DIR/logs),
 #              FUZZ_NO_BUILD=1 to reuse an existing build, CXX (default clang++-14, then clang++),
+#              FUZZ_JOBS fuzzers at once (default: the number of cores),
 #              FUZZ_KEEP_GOING=1 for long runs: fork mode, a finding is saved and the run goes on (the exit
 #              status still reports it).
 set -euo pipefail
@@ -55,8 +56,9 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 keep_going=()
 [[ ${FUZZ_KEEP_GOING:-0} != 1 ]] || keep_going=(-fork=1 -ignore_crashes=1)
 
-failed=0
-for t in "${targets[@]}"; do
+# One fuzzer; its summary line goes to $scratch/result_TARGET.
+fuzz_one() {
+    local t=$1 corpus artifacts log status execs done_line cov ft corp result
     corpus=$scratch/corpus/$t
     artifacts=$build/artifacts/$t
     log=$logs/fuzz_$t.log
@@ -77,9 +79,29 @@ for t in "${targets[@]}"; do
         result=ok
     else
         result="FAILED (exit $status; log $log; inputs in $artifacts)"
-        failed=1
     fi
     printf 'fuzz_%-13s %4ss  execs %10s  cov %5s  ft %6s  corpus %5s  %s\n' "$t" "$seconds" \
-        "${execs:-?}" "${cov:-?}" "${ft:-?}" "${corp:-?}" "$result"
+        "${execs:-?}" "${cov:-?}" "${ft:-?}" "${corp:-?}" "$result" >"$scratch/result_$t"
+    return "$status"
+}
+
+# FUZZ_JOBS fuzzers at once (default: one per core); each is single-threaded.
+parallel=${FUZZ_JOBS:-$(nproc)}
+for t in "${targets[@]}"; do
+    while [[ $(jobs -rp | wc -l) -ge $parallel ]]; do
+        wait -n || true
+    done
+    fuzz_one "$t" &
+done
+wait || true
+failed=0
+for t in "${targets[@]}"; do
+    if [[ -f $scratch/result_$t ]]; then
+        cat "$scratch/result_$t"
+        grep -q ' ok$' "$scratch/result_$t" || failed=1
+    else
+        echo "fuzz_$t: no result" >&2
+        failed=1
+    fi
 done
 exit $failed
