@@ -2,7 +2,8 @@
 # The real-kernel test: boots Debian 12's own kernel (linux-image-amd64) under qemu-system-x86_64 (TCG)
 # on a debootstrap root filesystem with systemd as PID 1, with i2c-dev, i2c-stub and an out-of-tree
 # gpio-sim; installs the acceld .deb inside and runs tests/kernel/guest-test.sh there, which plays the
-# ADXL345 through the stub's registers and INT1 through a gpio-sim line.
+# ADXL345 through the stub's registers and INT1 through a gpio-sim line (tests/kernel/sensor_player.c,
+# built here).
 # usage: tests/kernel/run.sh [ACCELD_DEB]   (default: build it with packaging/build-deb.sh)
 # Prints the guest's "ok"/"not ok" lines and one "N passed, N failed" line; exits 1 on any failure.
 # Environment: KERNEL_TEST_WORK (default build-kernel/ in the checkout), KERNEL_TEST_TIMEOUT (s, 480).
@@ -12,7 +13,22 @@ repo=$(cd "$here/../.." && pwd)
 work=${KERNEL_TEST_WORK:-$repo/build-kernel}
 timeout_s=${KERNEL_TEST_TIMEOUT:-480}
 start=$(date +%s)
-step() { echo "== $(($(date +%s) - start))s: $*"; }
+# step NAME: marks the start of a phase; each phase's duration is summed up at the end.
+step_names=()
+step_starts=()
+step() {
+  echo "== $(($(date +%s) - start))s: $*"
+  step_names+=("$*")
+  step_starts+=("$(date +%s)")
+}
+step_times() {
+  local i end summary=""
+  for i in "${!step_names[@]}"; do
+    end=${step_starts[$((i + 1))]:-$(date +%s)}
+    summary+="${summary:+, }${step_names[$i]} $((end - step_starts[i]))s"
+  done
+  echo "# step times: $summary; total $(($(date +%s) - start))s; load average $(cut -d' ' -f1-3 /proc/loadavg)"
+}
 die() {
   echo "kernel test: $*" >&2
   echo "0 passed, 1 failed"
@@ -96,6 +112,11 @@ echo 'obj-m := irq_sim.o gpio-sim.o' >gpio-sim/Kbuild
 make -s -C "/usr/src/linux-headers-$kver" M="$work/gpio-sim" modules 2>&1 | grep -v 'Skipping BTF' || true
 [ -f gpio-sim/gpio-sim.ko ] && [ -f gpio-sim/irq_sim.ko ] || die "gpio-sim did not build"
 
+# --- The sensor player, static so that it needs nothing from the guest. ---
+step "sensor player"
+gcc -static -O2 -Wall -Wextra -Werror -o sensor_player "$here/sensor_player.c" -lm ||
+  die "sensor_player did not build"
+
 step "waiting for debootstrap"
 wait "$debootstrap_pid" || { tail -n 20 debootstrap.log; die "debootstrap failed"; }
 debootstrap_pid=""
@@ -114,7 +135,7 @@ ln -sf /dev/null rootfs/etc/systemd/system/apt-daily.timer
 ln -sf /dev/null rootfs/etc/systemd/system/apt-daily-upgrade.timer
 mkdir -p rootfs/opt/acceld-test
 cp "$deb" rootfs/opt/acceld-test/acceld.deb
-cp "$here/guest-test.sh" rootfs/opt/acceld-test/
+cp "$here/guest-test.sh" sensor_player rootfs/opt/acceld-test/
 cp "$here/acceld-kernel-test.service" rootfs/etc/systemd/system/
 ln -sf ../acceld-kernel-test.service rootfs/etc/systemd/system/multi-user.target.wants/acceld-kernel-test.service
 
@@ -157,5 +178,6 @@ if ! grep -q '^# guest test finished' serial.txt; then
   failed=$((failed + 1))
 fi
 step "done"
+step_times
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]
