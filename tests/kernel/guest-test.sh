@@ -1,7 +1,8 @@
 #!/bin/bash
 # Inside the real-kernel test VM (root, systemd as PID 1): loads i2c-dev, i2c-stub and gpio-sim,
 # installs the acceld package, plays the ADXL345 through the stub's registers and INT1 through a
-# gpio-sim line, and checks the daemon as a user would meet it. Prints TAP-style "ok"/"not ok" lines.
+# gpio-sim line (sensor_player, at the rate plan acceld reports), and checks the daemon as a user
+# would meet it. Prints TAP-style "ok"/"not ok" lines.
 set -u
 export PATH=/usr/sbin:/usr/bin:/sbin:/bin
 number=0
@@ -99,7 +100,7 @@ gpio_edge_seen() {
     local events=/tmp/gpiomon.out
     gpiomon --num-events=1 --rising-edge "$gpio_chip" 0 >"$events" 2>&1 &
     local monitor=$!
-    sleep 1
+    wait_for 10 bash -c "gpioinfo $gpio_chip | grep -q '\"gpiomon\"'" # the line is requested
     set_int1 up
     wait_for 10 grep -q RISING "$events"
     local rc=$?
@@ -133,8 +134,8 @@ socket=/run/acceld/acceld.sock
 check "socket $socket is root:acceld, mode 0660" \
     test "$(stat -c %F:%U:%G:%a "$socket")" = "socket:root:acceld:660"
 
-# The sensor at rest, z up: 256 counts per g in full resolution, little endian. The stub keeps
-# FIFO_STATUS and INT_SOURCE as written, so every FIFO read finds a watermark's worth of entries.
+# For the probe, the sensor at rest, z up: 256 counts per g in full resolution, little endian, and
+# FIFO_STATUS and INT_SOURCE as at a watermark. The sensor player takes over once the daemon runs.
 set_axes() { # x y z in counts
     local reg=$DATAX0 value
     for value in "$1" "$2" "$3"; do
@@ -154,6 +155,7 @@ note "accelctl probe (exit $probe_rc): $(head -c 600 <<<"$probe_out")"
 check "accelctl probe reads DEVID 0xe5 on $bus" \
     test "$probe_rc:$(jq -r '.devid | ascii_downcase' <<<"$probe_out" 2>/dev/null)" = "0:0xe5"
 
+note "package installed after $(elapsed) s"
 check "/etc/acceld/acceld.toml is a conffile of the package" \
     bash -c "dpkg-query -W -f='\${Conffiles}' acceld | grep -q ' /etc/acceld/acceld.toml '"
 mkdir -p /etc/acceld
@@ -165,7 +167,7 @@ log_level = "debug"
 [sensor]
 bus = "$bus"
 address = 0x53
-rate_hz = 25
+rate_hz = 40
 
 [interrupt]
 chip = "acceld-test-int"
@@ -189,46 +191,85 @@ sensor_sees_devid() {
 check "accelctl status sees the ADXL345 (DEVID 0xe5)" wait_for_output 20 sensor_sees_devid
 note "status text: $(systemctl show -P StatusText acceld.service)"
 
-edge() {
-    set_int1 up
-    sleep 0.2
-    set_int1 down
+status_field() { timeout 10 accelctl status --json 2>/dev/null | jq -r ".sensor.$1 // empty"; }
+sensor_counter() { timeout 10 accelctl status --json 2>/dev/null | jq ".sensor.counters.$1 // -1"; }
+waits_on_int1() { # acceld services the FIFO on INT1 edges, not on its fallback timer
+    local irq
+    irq=$(status_field interrupt)
+    echo "interrupt source: '$irq'"
+    [[ $irq == "$gpio_chip line 0 (ADXL345_INT1) rising" ]]
 }
-follows_harness() { # x y z: the raw counts acceld reports after the harness writes them
-    set_axes "$1" "$2" "$3"
+check "acceld waits on INT1 through the gpio-sim line" wait_for_output 20 waits_on_int1
+
+# --- The sensor player: samples paced by acceld's native rate, the FIFO count and an INT1 edge per
+# batch, poses taken from a named pipe. It runs from here to the end, across restarts. ---
+player_dir=/run/acceld-test
+mkdir -p "$player_dir"
+player_control=$player_dir/player.control
+player_status=$player_dir/player.status # "samples edges queued late"
+mkfifo "$player_control"
+native_hz=$(status_field native_hz)
+watermark=$(status_field watermark)
+averaging=$(status_field averaging)
+note "acceld's plan: $(timeout 10 accelctl status --json | jq -c '.sensor | {rate_hz, native_hz, averaging, watermark}')"
+/opt/acceld-test/sensor_player --bus "$bus" --rate "${native_hz:-0}" --watermark "${watermark:-0}" \
+    --averaging "${averaging:-1}" --pull "$gpio_pull" --control "$player_control" \
+    --status "$player_status" --seed 345 \
+    0 0 256 0 >"$player_dir/player.log" 2>&1 &
+player_pid=$!
+player_field() { cut -d' ' -f"$1" "$player_status" 2>/dev/null; }
+player_plays() { [ "$(player_field 1)" -gt 0 ] 2>/dev/null && kill -0 "$player_pid"; }
+check "the sensor player plays at acceld's native rate ($native_hz Hz)" \
+    bash -c "$(declare -f wait_for player_field player_plays); player_status=$player_status \
+        player_pid=$player_pid wait_for 10 player_plays || { cat $player_dir/player.log; false; }"
+note "$(head -n1 "$player_dir/player.log")"
+per_edge=$(sed -n 's/.*an edge every \([0-9]*\) samples.*/\1/p' "$player_dir/player.log")
+# play X Y Z HOLD RAMP: queue a pose (counts, seconds); the player holds the last one until told more.
+play() { timeout 5 bash -c "echo '$*' >$player_control"; }
+
+follows_harness() { # x y z: acceld's raw counts come within noise of the pose the player moves to
+    play "$1 $2 $3 0 0.3"
     local deadline=$(($(date +%s) + 20)) sample=""
     while [ "$(date +%s)" -lt "$deadline" ]; do
-        edge
         sample=$(timeout 10 accelctl read --json 2>/dev/null)
         if [ -n "$sample" ] && [ "$(jq --argjson x "$1" --argjson y "$2" --argjson z "$3" \
-            '[.raw[0] - $x, .raw[1] - $y, .raw[2] - $z] | map(if . < 0 then -. else . end) | max < 1.5' \
+            '[.raw[0] - $x, .raw[1] - $y, .raw[2] - $z] | map(if . < 0 then -. else . end) | max < 4' \
             <<<"$sample" 2>/dev/null)" = true ]; then
             echo "$sample"
             return 0
         fi
+        sleep 0.2
     done
     echo "last sample: $sample"
     return 1
 }
-check "accelctl read returns the harness's z-up pose (0, 0, 256)" follows_harness 0 0 256
-check "accelctl read follows the harness to x-up (256, 0, 0)" follows_harness 256 0 0
-check "accelctl read follows the harness to y-down (0, -256, 0)" follows_harness 0 -256 0
+stuck_before=$(sensor_counter reinits_by_cause.stuck_data)
+check "accelctl read returns the player's z-up pose (0, 0, 256)" follows_harness 0 0 256
+check "accelctl read follows the player to x-up (256, 0, 0)" follows_harness 256 0 0
+check "accelctl read follows the player to y-down (0, -256, 0)" follows_harness 0 -256 0
 
-sensor_counter() { timeout 10 accelctl status --json 2>/dev/null | jq ".sensor.counters.$1 // -1"; }
-interrupt_wakes() {
-    local before after
-    before=$(sensor_counter interrupts)
-    for _ in 1 2 3; do
-        edge
-        sleep 0.3
-    done
-    after=$(sensor_counter interrupts)
-    echo "interrupts counted: '$before' before three edges, '$after' after"
-    [ -n "$before" ] && [ -n "$after" ] && [ "$before" -ge 0 ] && [ "$after" -gt "$before" ]
+# Edges and interrupts over the same few seconds: each reading brackets the other's.
+interrupts_follow_edges() {
+    local e0 i0 e1 i1 t0_ns t1_ns
+    e0=$(player_field 2) t0_ns=$(date +%s%N) i0=$(sensor_counter interrupts)
+    sleep 4
+    i1=$(sensor_counter interrupts) t1_ns=$(date +%s%N) e1=$(player_field 2)
+    local edges=$((e1 - e0)) interrupts=$((i1 - i0)) ms=$(((t1_ns - t0_ns) / 1000000))
+    local expected=$((ms * native_hz / ${per_edge:-1} / 1000))
+    echo "in $ms ms: $edges player edges (the plan makes $expected), $interrupts acceld interrupts"
+    # The status file lags up to 250 ms. A sampler woken late takes two queued edges as one: under
+    # TCG on a loaded host (load 3.8 on 2 cores) a quarter of the edges came that way.
+    [ "$edges" -ge $((expected * 80 / 100)) ] && [ "$interrupts" -ge $((edges * 60 / 100)) ] &&
+        [ "$interrupts" -le $((edges + edges / 10 + 2)) ]
 }
-check "an INT1 edge through gpio-sim wakes the sampler (interrupt count rises)" interrupt_wakes
+check "the interrupt count rises at the rate the player makes INT1 edges" interrupts_follow_edges
+note "$(cat /tmp/check.out)"
+stuck_after=$(sensor_counter reinits_by_cause.stuck_data)
+check "no stuck-data re-initialisation while the player plays ($stuck_before before, $stuck_after after)" \
+    test "$stuck_before" -ge 0 -a "$stuck_after" -eq "$stuck_before"
 note "counters: $(timeout 10 accelctl status --json 2>/dev/null | jq -c '.sensor.counters')"
 
+note "daemon and player checked after $(elapsed) s"
 main_pid() { systemctl show -P MainPID acceld.service; }
 restarted() {
     local old=$1
@@ -239,6 +280,7 @@ pid=$(main_pid)
 systemctl restart acceld.service
 check "acceld.service comes back after systemctl restart" wait_for 30 restarted "$pid"
 check "accelctl status answers after the restart" timeout 20 accelctl status
+check "after the restart acceld finds the gpio-sim chip again and waits on INT1" wait_for_output 20 waits_on_int1
 
 pid=$(main_pid)
 restarts=$(systemctl show -P NRestarts acceld.service)
@@ -253,57 +295,77 @@ check "systemd counted the watchdog restart" \
     test "$(systemctl show -P NRestarts acceld.service)" -gt "$restarts"
 check "the journal says the watchdog fired" \
     bash -c "journalctl -u acceld.service --no-pager | grep -i watchdog"
+check "after the watchdog restart acceld waits on INT1 again" wait_for_output 20 waits_on_int1
 
-# A free-mode calibration while the harness turns the sensor through the 6 faces and 6 edges of a
-# box (181 = 256/sqrt(2)), holding each for 3.5 s with one count of jitter on x: a register file that
-# never changes looks like a stuck sensor, which acceld rightly re-initialises.
+note "restart and watchdog checked after $(elapsed) s"
+# Users for the access checks: one outside group acceld, one in it.
+useradd --system --no-create-home --shell /usr/sbin/nologin outsider
+useradd --system --no-create-home --shell /usr/sbin/nologin --groups acceld reader
+# A free-mode calibration while the player turns the sensor through the 6 faces and then 6 edges of a
+# box (181 = 256/sqrt(2)), each held 3.5 s after a 0.6 s turn: 49 s of poses in a 52 s session.
 poses=("256 0 0" "-256 0 0" "0 256 0" "0 -256 0" "0 0 256" "0 0 -256"
     "181 181 0" "-181 0 181" "0 181 -181" "181 -181 0" "181 0 -181" "0 -181 -181")
 calibrate_free() {
-    # One FIFO entry a read: the stub never drains, and 16 identical entries a read run acceld's
-    # device timeline ahead of the jitter, which then looks stuck.
-    reg_set $FIFO_STATUS 1
-    timeout 240 accelctl calibrate --free --duration 55 --json >/tmp/calibrate.out 2>&1 &
-    local client=$! x y z tick
+    timeout 180 accelctl calibrate --free --duration 52 --json >/tmp/calibrate.out 2>&1 &
+    local client=$! pose
+    wait_for 20 grep -q PROGRESS /tmp/calibrate.out # the session runs: start turning
     for pose in "${poses[@]}"; do
-        read -r x y z <<<"$pose"
-        set_axes "$x" "$y" "$z"
-        for tick in 1 2 3 4 5 6 7; do # only DATAX0 changes: x and x + 1 share the high byte here
-            reg_set $DATAX0 $(((x + tick % 2 + 65536) & 0xff))
-            sleep 0.4
-        done
+        play "$pose 3.5 0.6"
     done
     wait "$client"
     local rc=$?
-    reg_set $FIFO_STATUS 16
-    tail -n 3 /tmp/calibrate.out
-    [ $rc -eq 0 ] && [ -f /var/lib/acceld/calibration.json ]
+    grep -E '"state":"(captured|rejected)"' /tmp/calibrate.out | jq -r .message 2>/dev/null | tail -n 14
+    jq -c 'select(.class == "CALIBRATION") | {poses, residual_g, bias, matrix}' /tmp/calibrate.out 2>/dev/null
+    tail -n 2 /tmp/calibrate.out
+    local poses_captured
+    poses_captured=$(jq -s '[.[] | select(.class == "CALIBRATION")] | last | .poses // 0' /tmp/calibrate.out)
+    [ $rc -eq 0 ] && [ "$poses_captured" -ge 12 ] && [ -f /var/lib/acceld/calibration.json ]
 }
-check "a free calibration over 12 harness poses writes /var/lib/acceld/calibration.json" calibrate_free
+stuck_before=$(sensor_counter reinits_by_cause.stuck_data)
+check "a free calibration over the player's 12 poses captures 12 and writes /var/lib/acceld/calibration.json" \
+    calibrate_free
+stuck_after=$(sensor_counter reinits_by_cause.stuck_data)
+check "no stuck-data re-initialisation during the calibration ($stuck_before before, $stuck_after after)" \
+    test "$stuck_before" -ge 0 -a "$stuck_after" -eq "$stuck_before"
 check "the calibration is in force" \
     test "$(timeout 10 accelctl calibration --json 2>/dev/null | jq .calibrated 2>/dev/null)" = true
+ideal_sensor_found() { # the player is an ideal sensor: no bias, 256 counts per g on every axis
+    local cal
+    cal=$(timeout 10 accelctl calibration --json) || return 1
+    jq -c '{bias, matrix, residual_g}' <<<"$cal"
+    jq -e '(.bias | map(fabs) | max) < 2 and
+        ([range(3) as $i | .matrix[$i][$i] * 256 - 1 | fabs] | max) < 0.01' <<<"$cal" >/dev/null
+}
+check "the calibration found the player's ideal sensor (bias < 2 counts, scale within 1 %)" ideal_sensor_found
+note "calibration: $(cat /tmp/check.out)"
 
+note "calibration checked after $(elapsed) s"
 check "state directory /var/lib/acceld is acceld:acceld, mode 0750" \
     test "$(stat -c %U:%G:%a /var/lib/acceld)" = acceld:acceld:750
-state_files_private() {
+state_files_owned() { # acceld owns what it keeps, and only acceld may change it
     local found=0 file
     while IFS= read -r file; do
         found=1
         echo "$(stat -c '%U:%G:%a' "$file") $file"
         [ "$(stat -c %U "$file")" = acceld ] || return 1
-        [ $((0$(stat -c %a "$file") & 07)) -eq 0 ] || return 1
+        [ $((0$(stat -c %a "$file") & 022)) -eq 0 ] || return 1
     done < <(find /var/lib/acceld -mindepth 1)
     [ $found -eq 1 ] || { echo "no state file in /var/lib/acceld"; return 1; }
 }
-check "state files belong to acceld and are closed to others" state_files_private
+check "state files belong to acceld and only acceld may change them" state_files_owned
+outsider_cannot_read_state() { # the 0750 directory keeps everyone outside group acceld out
+    local out
+    out=$(runuser -u outsider -- cat /var/lib/acceld/calibration.json 2>&1)
+    echo "$out" | head -n 2
+    grep -q 'Permission denied' <<<"$out"
+}
+check "a user outside group acceld cannot read the calibration" outsider_cannot_read_state
 
 pid=$(main_pid)
 check "reinstalling the package (an upgrade) restarts the daemon and keeps the edited conffile" \
     bash -c "timeout 120 dpkg -i /opt/acceld-test/acceld.deb && grep -q 'real-kernel test' /etc/acceld/acceld.toml"
 check "the daemon runs the new installation" wait_for 30 restarted "$pid"
 
-useradd --system --no-create-home --shell /usr/sbin/nologin outsider
-useradd --system --no-create-home --shell /usr/sbin/nologin --groups acceld reader
 outsider_refused() {
     local out rc
     out=$(runuser -u outsider -- socat -u /dev/null "UNIX-CONNECT:$socket" 2>&1)
@@ -315,6 +377,9 @@ check "a user outside group acceld cannot connect" outsider_refused
 check "accelctl status as that user fails" bash -c '! runuser -u outsider -- accelctl status'
 check "a member of group acceld can read" runuser -u reader -- timeout 20 accelctl read --json
 
+kill "$player_pid" 2>/dev/null
+wait "$player_pid" 2>/dev/null
+note "$(tail -n1 "$player_dir/player.log")"
 if [ "$failures" -ne 0 ]; then
     journalctl -u acceld.service --no-pager -o cat 2>/dev/null | tail -n 30 | sed 's/^/#   journal: /'
 fi
