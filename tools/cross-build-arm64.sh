@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Cross-builds acceld for arm64 with Debian's crossbuild-essential-arm64 and the :arm64 development
-# packages, runs the unit tests under qemu-user (CMAKE_CROSSCOMPILING_EMULATOR) and builds
+# packages, runs the tests under qemu-user (all but the hardening suite) (CMAKE_CROSSCOMPILING_EMULATOR) and builds
 # acceld_VERSION_arm64.deb. BUILD_DIR defaults to build-arm64; the package's path is the last line.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
@@ -36,7 +36,9 @@ cmake -S "$repo" -B "$build" -DCMAKE_TOOLCHAIN_FILE="$repo/cmake/toolchain-arm64
   -DCMAKE_INSTALL_PREFIX=/usr -DCMAKE_BUILD_TYPE=RelWithDebInfo -DACCELD_WERROR=ON \
   -DACCELD_BUILD_BENCHMARKS=OFF "$@" >&2
 cmake --build "$build" -j"$(nproc)" >&2
-ctest --test-dir "$build" --output-on-failure -j"$(nproc)" >&2
+# The hardening suite is left out: under qemu-user the daemon's RSS is the emulator's, and qemu does
+# not pass SO_PEERGROUPS through, which the admin-group checks rely on. It runs natively in CI.
+ctest --test-dir "$build" --output-on-failure -j"$(nproc)" -LE hardening >&2
 
 # dpkg-shlibdeps reads the arm64 binaries with the cross objdump and looks the libraries up in
 # the :arm64 packages.
