@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Cross-builds acceld for arm64 with Debian's crossbuild-essential-arm64 and the :arm64 development
-# packages, runs the tests under qemu-user (all but the hardening suite) (CMAKE_CROSSCOMPILING_EMULATOR) and builds
+# packages, runs the tests but the hardening suite under qemu-user (CMAKE_CROSSCOMPILING_EMULATOR) and builds
 # acceld_VERSION_arm64.deb. BUILD_DIR defaults to build-arm64; the package's path is the last line.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
