@@ -211,7 +211,8 @@ mkfifo "$player_control"
 native_hz=$(status_field native_hz)
 watermark=$(status_field watermark)
 averaging=$(status_field averaging)
-note "acceld's plan: $(timeout 10 accelctl status --json | jq -c '.sensor | {rate_hz, native_hz, averaging, watermark}')"
+note "acceld's plan: $(timeout 10 accelctl status --json |
+    jq -c '.sensor | {rate_hz, native_hz, averaging, watermark}')"
 /opt/acceld-test/sensor_player --bus "$bus" --rate "${native_hz:-0}" --watermark "${watermark:-0}" \
     --averaging "${averaging:-1}" --pull "$gpio_pull" --control "$player_control" \
     --status "$player_status" --seed 345 \
@@ -280,7 +281,8 @@ pid=$(main_pid)
 systemctl restart acceld.service
 check "acceld.service comes back after systemctl restart" wait_for 30 restarted "$pid"
 check "accelctl status answers after the restart" timeout 20 accelctl status
-check "after the restart acceld finds the gpio-sim chip again and waits on INT1" wait_for_output 20 waits_on_int1
+check "after the restart acceld finds the gpio-sim chip again and waits on INT1" \
+    wait_for_output 20 waits_on_int1
 
 pid=$(main_pid)
 restarts=$(systemctl show -P NRestarts acceld.service)
@@ -322,7 +324,7 @@ calibrate_free() {
     [ $rc -eq 0 ] && [ "$poses_captured" -ge 12 ] && [ -f /var/lib/acceld/calibration.json ]
 }
 stuck_before=$(sensor_counter reinits_by_cause.stuck_data)
-check "a free calibration over the player's 12 poses captures 12 and writes /var/lib/acceld/calibration.json" \
+check "a free calibration over the player's 12 poses captures 12 and writes calibration.json" \
     calibrate_free
 stuck_after=$(sensor_counter reinits_by_cause.stuck_data)
 check "no stuck-data re-initialisation during the calibration ($stuck_before before, $stuck_after after)" \

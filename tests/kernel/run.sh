@@ -27,7 +27,8 @@ step_times() {
     end=${step_starts[$((i + 1))]:-$(date +%s)}
     summary+="${summary:+, }${step_names[$i]} $((end - step_starts[i]))s"
   done
-  echo "# step times: $summary; total $(($(date +%s) - start))s; load average $(cut -d' ' -f1-3 /proc/loadavg)"
+  echo "# step times: $summary; total $(($(date +%s) - start))s;" \
+    "load average $(cut -d' ' -f1-3 /proc/loadavg)"
 }
 die() {
   echo "kernel test: $*" >&2

@@ -17,11 +17,14 @@
  * the batch's edge. acceld reads FIFO_STATUS again while it still shows the watermark (a real FIFO
  * then shows what arrived since), so at the watermark it would take each entry up to four times.
  * The player therefore shows fewer entries than the watermark and raises an edge each time that
- * many samples have passed: acceld takes each batch once, at the native rate. The batch is a whole
- * number of acceld's averaging blocks where that fits (5 entries at the 40 Hz plan: 200 Hz native,
- * blocks of 5, watermark 10), so that each output sample is one played sample: an output that mixed
- * two samples in fixed proportions would make sparse fractional values beside repeated whole ones,
- * which the calibration's pile-up check takes for clipping. Otherwise the batch is W - 1 entries. */
+ * many samples have passed: acceld takes each batch once, at the native rate.
+ *
+ * acceld averages blocks of N device samples, so each output is one played sample or a mix of two in
+ * fixed proportions. Outputs of both kinds make sparse fractional values beside repeated whole ones,
+ * which the calibration's pile-up check takes for clipping. So the batch is a whole number of blocks
+ * where one fits below the watermark (every output one sample), and otherwise W - 1 entries, fewer
+ * than a block (every output a mix): 4 at the 40 Hz plan (200 Hz native, blocks of 5, watermark 5).
+ */
 #define _GNU_SOURCE
 #include <errno.h>
 #include <fcntl.h>
