@@ -355,6 +355,7 @@ nlohmann::json SensorRuntime::status_json() const
                 { "interrupts", c.interrupts },
                 { "interrupt_errors", c.interrupt_errors },
                 { "missed_interrupts", c.missed_interrupts },
+                { "block_polls", c.block_polls },
                 { "verifies", c.verifies },
                 { "probe_failures", c.probe_failures },
                 { "configure_failures", c.configure_failures },

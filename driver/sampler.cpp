@@ -23,6 +23,7 @@ constexpr double kPeriodGain = 0.01;
 constexpr double kMaxPeriodDeviation = 0.05; // the ADXL345's ODR is within a few percent
 constexpr double kMaxStepPeriods = 4; // a larger disagreement counts as this much
 constexpr int kMaxDrainRounds = 4; // re-read FIFO_STATUS while the watermark is still reached
+constexpr double kBlockDueMargin = 0.25; // periods after a block's last sample is due before it is read
 
 std::string hex_byte(uint8_t value)
 {
@@ -208,11 +209,26 @@ int64_t Sampler::next_deadline_ns(int64_t now) const
             last_service_ns_ + 2 * service_period_ns_, last_verify_ns_ + config_.verify_interval_ns);
         if (config_.stuck_after_ns > 0)
             deadline = std::min(deadline, last_data_ns_ + stuck_window_ns_);
+        if (const int64_t due = block_due_ns(); due > 0)
+            deadline = std::min(deadline, due);
         return deadline;
     }
     default:
         return config_error_ ? now + 60 * kNsPerSecond : next_attempt_ns_;
     }
+}
+
+int64_t Sampler::block_due_ns() const
+{
+    // A service that stopped inside an averaging block (a late one read more than the watermark)
+    // leaves the blocks out of step with the Watermark interrupts: each block would then wait for
+    // the next interrupt. Reading the FIFO when the block's last device sample is due puts them back
+    // in step, since the FIFO is then empty at a block boundary.
+    if (!edge_anchored_ || !plan_.integer_ratio || block_.count == 0 || !have_device_time_)
+        return 0;
+    const double remaining = plan_.averaging - block_.count;
+    const auto due = static_cast<int64_t>(last_device_ns_ + (remaining + kBlockDueMargin) * period_ns_);
+    return std::max(due, next_block_poll_ns_); // a poll that found too few entries waits a period
 }
 
 void Sampler::wait(int timeout_ms, bool with_irq, bool& irq_ready)
@@ -262,6 +278,12 @@ void Sampler::step(int timeout_ms)
     }
     if (edge || service_pending_) {
         service(edge, now);
+    } else if (const int64_t due = block_due_ns(); due > 0 && now >= due) {
+        ++counters_.block_polls;
+        next_block_poll_ns_ = now + static_cast<int64_t>(period_ns_);
+        // It knows the newest entry's time only to half a period, between edges that know it well:
+        // it does not steer the timeline.
+        service(std::nullopt, now, false);
     } else if (now - last_service_ns_ >= 2 * service_period_ns_) {
         // No edge for two service periods: poll, and check the registers, since a device that was
         // reset or lost its configuration stops interrupting.
@@ -390,7 +412,7 @@ bool Sampler::i2c_failed(const Error& error, int64_t now)
     return false;
 }
 
-void Sampler::service(std::optional<int64_t> edge_ns, int64_t now)
+void Sampler::service(std::optional<int64_t> edge_ns, int64_t now, bool steer)
 {
     // INT_SOURCE first: its Overrun bit says whether the FIFO overflowed before this drain.
     auto source = device_.read_int_source();
@@ -421,11 +443,12 @@ void Sampler::service(std::optional<int64_t> edge_ns, int64_t now)
         // Where the batch sits in time. After an edge: the watermark-th entry arrived at the edge.
         // Otherwise (polls, later rounds, overruns): the newest entry arrived within the last period.
         double first_ns;
-        if (first_round && edge_anchored_ && edge_ns && !overrun && *edge_ns <= status_ns)
+        const bool at_edge = first_round && edge_anchored_ && edge_ns && !overrun && *edge_ns <= status_ns;
+        if (at_edge)
             first_ns = static_cast<double>(*edge_ns) - (plan_.watermark - 1) * period_ns_;
         else
             first_ns = static_cast<double>(status_ns) - (static_cast<double>(n) - 0.5) * period_ns_;
-        process_batch(n, static_cast<int64_t>(first_ns), overrun, n == adxl345::kFifoDepth);
+        process_batch(n, static_cast<int64_t>(first_ns), overrun, n == adxl345::kFifoDepth, steer || at_edge);
         last_data_ns_ = now;
         overrun = false;
         first_round = false;
@@ -436,7 +459,7 @@ void Sampler::service(std::optional<int64_t> edge_ns, int64_t now)
     service_pending_ = false;
 }
 
-void Sampler::process_batch(size_t n, int64_t first_ns_measured, bool overrun, bool fifo_full)
+void Sampler::process_batch(size_t n, int64_t first_ns_measured, bool overrun, bool fifo_full, bool steer)
 {
     const double measured = static_cast<double>(first_ns_measured);
     double first;
@@ -458,6 +481,8 @@ void Sampler::process_batch(size_t n, int64_t first_ns_measured, bool overrun, b
             // Count the lost samples, skip the output sequence past them, restart the timeline there.
             skip_device_samples(static_cast<uint64_t>(std::max(1.0, missing)));
             first = std::max(measured, predicted);
+        } else if (!steer) {
+            first = predicted;
         } else {
             // Pull the timeline gently towards the measurement, limiting the weight of outliers
             // (a late status read on a loaded machine); keep it strictly increasing.

@@ -74,6 +74,7 @@ struct SamplerCounters {
     uint64_t interrupts = 0; // events taken from the interrupt source
     uint64_t interrupt_errors = 0;
     uint64_t missed_interrupts = 0; // services done by the fallback poll because no edge came
+    uint64_t block_polls = 0; // FIFO reads that brought the averaging blocks back in step with the interrupts
     uint64_t verifies = 0;
     uint64_t probe_failures = 0;
     uint64_t configure_failures = 0;
@@ -136,14 +137,17 @@ private:
     };
 
     int64_t next_deadline_ns(int64_t now) const;
+    int64_t block_due_ns() const; // when a partly filled block completes (0: no such poll needed)
     void wait(int timeout_ms, bool with_irq, bool& irq_ready);
     void try_init(int64_t now);
     void enter_fault(ReinitCause cause, const Error& error, int64_t now);
     void enter_absent(const Error& error, int64_t now, bool already_absent);
     void note_error(const Error& error);
     bool i2c_failed(const Error& error, int64_t now); // true when it forced a re-init
-    void service(std::optional<int64_t> edge_ns, int64_t now);
-    void process_batch(size_t n, int64_t first_ns_measured, bool overrun, bool fifo_full);
+    // `steer`: a batch measured without an edge may correct the timeline.
+    void service(std::optional<int64_t> edge_ns, int64_t now, bool steer = true);
+    // `steer`: the measured time may correct the timeline (else it only detects lost samples).
+    void process_batch(size_t n, int64_t first_ns_measured, bool overrun, bool fifo_full, bool steer);
     void skip_device_samples(uint64_t lost);
     void add_device_sample(const RawSample& sample, int64_t t_ns);
     void periodic(int64_t now);
@@ -188,6 +192,7 @@ private:
     Block block_;
     uint64_t next_seq_ = 0;
     int64_t last_output_ns_ = 0;
+    int64_t next_block_poll_ns_ = 0; // block polls no sooner than this
     int full_scale_ = 0;
     RawSample last_raw_ {};
     double same_since_ns_ = 0; // timestamp of the first of a run of identical samples

@@ -201,6 +201,41 @@ TEST_F(SamplerTest, NoDeviceSampleLostAcrossDelaysUpToTheFifoDepth)
     }
 }
 
+TEST_F(SamplerTest, BlocksComeBackInStepWithTheInterruptsAfterALateService)
+{
+    start();
+    run_for(500 * kMs, kMs);
+    // One late service: 7 entries instead of the watermark's 5, so a block is left 2/5 full.
+    while (!sim.int_line(1).level()) {
+        clock.advance_ns(kMs);
+        sim.update();
+    }
+    clock.advance_ns(11 * kMs);
+    sim.update();
+    sampler->step(0);
+    take_samples();
+    const uint64_t polls_before = sampler->status().counters.block_polls;
+    // From then on every output sample must be read soon after its last device sample: the age of a
+    // sample when it reaches the ring, at a 1 ms step, stays within the step and the poll margin.
+    int64_t worst = 0;
+    size_t seen = 0;
+    for (int i = 0; i < 1000; ++i) {
+        clock.advance_ns(kMs);
+        sim.update();
+        sampler->step(0);
+        for (const Sample& s : take_samples()) {
+            if (seen++ >= 2) // the first two may predate the realignment
+                worst = std::max(worst, clock.now_ns() - s.mono_ns);
+        }
+    }
+    EXPECT_GE(seen, 38u);
+    EXPECT_LE(worst, 3 * kMs) << "a sample waited " << worst / 1e6 << " ms in the FIFO";
+    const SamplerStatus status = sampler->status();
+    EXPECT_GE(status.counters.block_polls, polls_before + 1);
+    EXPECT_LE(status.counters.block_polls, polls_before + 3); // once in step, interrupts suffice
+    EXPECT_EQ(status.counters.lost_device_samples, 0u);
+}
+
 TEST_F(SamplerTest, OverrunBeyondTheFifoIsCountedAndTheGapFlagged)
 {
     start();
