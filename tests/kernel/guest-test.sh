@@ -178,6 +178,25 @@ CONFIG
 # --- The daemon. ---
 status_out=$(timeout 60 accelctl status --json 2>&1)
 status_rc=$?
+
+# --- The sensor player: samples paced by acceld's native rate, the FIFO count and an INT1 edge per
+# batch, poses taken from a named pipe. It starts as soon as the daemon reports its rate plan (a
+# register file that never changes is a stuck sensor, and acceld does not feed the watchdog while
+# its data is stuck) and runs to the end, across restarts. ---
+player_dir=/run/acceld-test
+mkdir -p "$player_dir"
+player_control=$player_dir/player.control
+player_status=$player_dir/player.status # "samples edges queued late"
+mkfifo "$player_control"
+plan() { jq -r ".sensor.$1 // empty" <<<"$status_out" 2>/dev/null; }
+native_hz=$(plan native_hz)
+watermark=$(plan watermark)
+averaging=$(plan averaging)
+/opt/acceld-test/sensor_player --bus "$bus" --rate "${native_hz:-0}" --watermark "${watermark:-0}" \
+    --averaging "${averaging:-1}" --pull "$gpio_pull" --control "$player_control" \
+    --status "$player_status" --seed 345 \
+    0 0 256 0 >"$player_dir/player.log" 2>&1 &
+player_pid=$!
 [ $status_rc -eq 0 ] || note "accelctl status: $status_out"
 check "a client's connection starts acceld.service (accelctl status exit 0)" test $status_rc -eq 0
 check "acceld.service reached READY (active, running)" \
@@ -201,28 +220,12 @@ waits_on_int1() { # acceld services the FIFO on INT1 edges, not on its fallback 
 }
 check "acceld waits on INT1 through the gpio-sim line" wait_for_output 20 waits_on_int1
 
-# --- The sensor player: samples paced by acceld's native rate, the FIFO count and an INT1 edge per
-# batch, poses taken from a named pipe. It runs from here to the end, across restarts. ---
-player_dir=/run/acceld-test
-mkdir -p "$player_dir"
-player_control=$player_dir/player.control
-player_status=$player_dir/player.status # "samples edges queued late"
-mkfifo "$player_control"
-native_hz=$(status_field native_hz)
-watermark=$(status_field watermark)
-averaging=$(status_field averaging)
-note "acceld's plan: $(timeout 10 accelctl status --json |
-    jq -c '.sensor | {rate_hz, native_hz, averaging, watermark}')"
-/opt/acceld-test/sensor_player --bus "$bus" --rate "${native_hz:-0}" --watermark "${watermark:-0}" \
-    --averaging "${averaging:-1}" --pull "$gpio_pull" --control "$player_control" \
-    --status "$player_status" --seed 345 \
-    0 0 256 0 >"$player_dir/player.log" 2>&1 &
-player_pid=$!
 player_field() { cut -d' ' -f"$1" "$player_status" 2>/dev/null; }
 player_plays() { [ "$(player_field 1)" -gt 0 ] 2>/dev/null && kill -0 "$player_pid"; }
 check "the sensor player plays at acceld's native rate ($native_hz Hz)" \
     bash -c "$(declare -f wait_for player_field player_plays); player_status=$player_status \
         player_pid=$player_pid wait_for 10 player_plays || { cat $player_dir/player.log; false; }"
+note "acceld's plan: $(jq -c '.sensor | {rate_hz, native_hz, averaging, watermark}' <<<"$status_out")"
 note "$(head -n1 "$player_dir/player.log")"
 per_edge=$(sed -n 's/.*an edge every \([0-9]*\) samples.*/\1/p' "$player_dir/player.log")
 # play X Y Z HOLD RAMP: queue a pose (counts, seconds); the player holds the last one until told more.
