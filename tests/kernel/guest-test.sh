@@ -280,11 +280,25 @@ restarted() {
     [ "$(systemctl show -P ActiveState,SubState acceld.service | paste -sd,)" = "active,running" ] &&
         [ "$(main_pid)" != "$old" ] && [ "$(main_pid)" != 0 ]
 }
+# A second chip that acceld may not open, as a mode or DevicePolicy= can leave some: the lookup
+# skips it (libgpiod's own chip iterator gave up on every chip when one could not be opened).
+other_sim=/sys/kernel/config/gpio-sim/other
+closed_chip=""
+make_closed_chip() {
+    mkdir -p "$other_sim/bank0" && echo 2 >"$other_sim/bank0/num_lines" && echo 1 >"$other_sim/live" ||
+        return 1
+    closed_chip=$(cat "$other_sim/bank0/chip_name")
+    udevadm settle
+    chgrp root "/dev/$closed_chip" && chmod 0600 "/dev/$closed_chip" &&
+        stat -c '%n %U:%G %a' "/dev/$closed_chip"
+}
+check "a second gpio-sim chip that acceld may not open (root, mode 0600)" make_closed_chip
+note "closed chip: $(stat -c '%n %U:%G %a' "/dev/$closed_chip" 2>&1)"
 pid=$(main_pid)
 systemctl restart acceld.service
 check "acceld.service comes back after systemctl restart" wait_for 30 restarted "$pid"
 check "accelctl status answers after the restart" timeout 20 accelctl status
-check "after the restart acceld finds the gpio-sim chip again and waits on INT1" \
+check "after the restart acceld finds the gpio-sim chip past the closed one and waits on INT1" \
     wait_for_output 20 waits_on_int1
 
 pid=$(main_pid)
