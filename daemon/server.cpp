@@ -167,6 +167,7 @@ struct Server::Impl {
     FitOutcome fit_outcome;
     std::string last_status_line;
     bool stopping = false;
+    bool watchdog_owed = false; // the last watchdog tick found the daemon unhealthy
 
     Impl(const Config& c, SensorRuntime& s, CalibrationStore& st)
         : config(c)
@@ -1086,14 +1087,28 @@ struct Server::Impl {
         if (!store.recheck(sensor.identity()))
             log::warning(store.load_report());
         update_status_line(false);
+        // A notification withheld for a passing fault (a re-init takes milliseconds) is paid here, so
+        // that one unlucky tick does not leave the watchdog a whole period short.
+        if (watchdog_owed && healthy()) {
+            sd_notify(0, "WATCHDOG=1");
+            watchdog_owed = false;
+        }
+    }
+
+    // Only a daemon whose samples flow and carry measurements (or that knows the sensor is absent) is
+    // healthy: a sampler in fault (wrong DEVID, a bus that times out), repeated identical samples or
+    // samples that stopped for no known reason are faults a restart may cure.
+    bool healthy() const
+    {
+        if (sensor.absent())
+            return true;
+        return sensor.state() != "fault" && samples_flowing() && !sensor.data_stuck();
     }
 
     void on_watchdog()
     {
-        // Only a daemon whose samples flow and carry measurements (or that knows the sensor is absent)
-        // is healthy: repeated identical samples or a bus that times out are faults of unknown cause,
-        // which a restart may cure.
-        if ((samples_flowing() && !sensor.data_stuck()) || sensor.absent())
+        watchdog_owed = !healthy();
+        if (!watchdog_owed)
             sd_notify(0, "WATCHDOG=1");
     }
 };
