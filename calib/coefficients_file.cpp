@@ -366,9 +366,9 @@ Status save_coefficients(const std::string& path, const CoefficientsFile& file)
 
 int remove_interrupted_saves(const std::string& path)
 {
-    const size_t slash = path.rfind('/');
-    const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
-    const std::string prefix = (slash == std::string::npos ? path : path.substr(slash + 1)) + ".";
+    const std::filesystem::path file(path);
+    const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : ".";
+    const std::string prefix = file.filename().string() + ".";
     std::error_code ec;
     int removed = 0;
     for (auto it = std::filesystem::directory_iterator(dir, ec);
