@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include <poll.h>
+#include <sys/epoll.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
 
@@ -23,6 +23,7 @@ constexpr double kPeriodGain = 0.01;
 constexpr double kMaxPeriodDeviation = 0.05; // the ADXL345's ODR is within a few percent
 constexpr double kMaxStepPeriods = 4; // a larger disagreement counts as this much
 constexpr int kMaxDrainRounds = 4; // re-read FIFO_STATUS while the watermark is still reached
+constexpr int64_t kRetryAfterNs = 10'000'000; // a failed service is tried again this much later
 constexpr double kBlockDueMargin = 0.25; // periods after a block's last sample is due before it is read
 
 std::string hex_byte(uint8_t value)
@@ -103,6 +104,7 @@ Sampler::Sampler(
     , ring_(ring)
     , irq_(irq)
     , wake_fd_(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC))
+    , epoll_fd_(epoll_create1(EPOLL_CLOEXEC))
     , device_(bus_, config_.address, clock_, config_.retry, config_.sleep)
     , edge_anchored_(irq != nullptr)
 {
@@ -131,6 +133,15 @@ Sampler::Sampler(
     }
     if (!wake_fd_.valid() && !config_error_)
         config_error_ = Error::from_errno(errno, "eventfd");
+    if (!epoll_fd_.valid() && !config_error_)
+        config_error_ = Error::from_errno(errno, "epoll_create1");
+    if (wake_fd_.valid() && epoll_fd_.valid()) {
+        epoll_event ev {};
+        ev.events = EPOLLIN;
+        ev.data.fd = wake_fd_.get();
+        if (epoll_ctl(epoll_fd_.get(), EPOLL_CTL_ADD, wake_fd_.get(), &ev) != 0 && !config_error_)
+            config_error_ = Error::from_errno(errno, "epoll_ctl");
+    }
 
     if (!config_error_) {
         nominal_period_ns_ = 1e9 / plan_.native_hz;
@@ -204,7 +215,7 @@ int64_t Sampler::next_deadline_ns(int64_t now) const
     switch (state_) {
     case SamplerState::kStreaming: {
         if (service_pending_)
-            return now + 10'000'000;
+            return retry_at_ns_;
         int64_t deadline = std::min(
             last_service_ns_ + 2 * service_period_ns_, last_verify_ns_ + config_.verify_interval_ns);
         if (config_.stuck_after_ns > 0)
@@ -231,18 +242,36 @@ int64_t Sampler::block_due_ns() const
     return std::max(due, next_block_poll_ns_); // a poll that found too few entries waits a period
 }
 
-void Sampler::wait(int timeout_ms, bool with_irq, bool& irq_ready)
+void Sampler::watch_irq_while_streaming()
 {
-    pollfd fds[2] = { { wake_fd_.get(), POLLIN, 0 }, { with_irq && irq_ ? irq_->fd() : -1, POLLIN, 0 } };
-    irq_ready = false;
-    const int n = ::poll(fds, 2, std::max(0, timeout_ms));
-    if (n <= 0)
+    const bool want = irq_ != nullptr && state_ == SamplerState::kStreaming;
+    if (want == irq_watched_)
         return;
-    if (fds[0].revents & POLLIN) {
-        uint64_t count = 0;
-        [[maybe_unused]] const ssize_t r = ::read(wake_fd_.get(), &count, sizeof count);
+    epoll_event ev {};
+    ev.events = EPOLLIN;
+    ev.data.fd = irq_->fd();
+    if (epoll_ctl(epoll_fd_.get(), want ? EPOLL_CTL_ADD : EPOLL_CTL_DEL, irq_->fd(), &ev) == 0) {
+        irq_watched_ = want;
+    } else {
+        ++counters_.interrupt_errors;
+        note_error(Error::from_errno(errno, "watching " + irq_->name()));
     }
-    irq_ready = (fds[1].revents & POLLIN) != 0;
+}
+
+void Sampler::wait(int timeout_ms, bool& irq_ready)
+{
+    watch_irq_while_streaming();
+    irq_ready = false;
+    epoll_event events[2];
+    const int n = epoll_wait(epoll_fd_.get(), events, 2, std::max(0, timeout_ms));
+    for (int i = 0; i < n; ++i) {
+        if (events[i].data.fd == wake_fd_.get()) {
+            uint64_t count = 0;
+            [[maybe_unused]] const ssize_t r = ::read(wake_fd_.get(), &count, sizeof count);
+        } else {
+            irq_ready = true;
+        }
+    }
 }
 
 void Sampler::step(int timeout_ms)
@@ -251,7 +280,7 @@ void Sampler::step(int timeout_ms)
     const int bounded = std::min(timeout_ms, ms_until(next_deadline_ns(now), now));
     bool irq_ready = false;
     const bool streaming = state_ == SamplerState::kStreaming;
-    wait(bounded, streaming, irq_ready);
+    wait(bounded, irq_ready);
     now = clock_.now_ns();
 
     if (config_error_) {
@@ -261,6 +290,7 @@ void Sampler::step(int timeout_ms)
     if (!streaming) {
         if (now >= next_attempt_ns_)
             try_init(now);
+        watch_irq_while_streaming();
         publish();
         return;
     }
@@ -294,6 +324,7 @@ void Sampler::step(int timeout_ms)
     }
     if (state_ == SamplerState::kStreaming)
         periodic(clock_.now_ns());
+    watch_irq_while_streaming();
     publish();
 }
 
@@ -404,6 +435,7 @@ void Sampler::try_init(int64_t now)
 bool Sampler::i2c_failed(const Error& error, int64_t now)
 {
     note_error(error);
+    retry_at_ns_ = now + kRetryAfterNs;
     service_pending_ = true;
     if (++consecutive_failures_ >= config_.max_consecutive_i2c_failures) {
         enter_fault(ReinitCause::kI2cErrors, error, now);

@@ -1,7 +1,8 @@
 // The sampler: the explicit state machine that keeps an ADXL345 streaming (probe, configure, FIFO
 // reset, stream, fault, re-init), turns FIFO batches into timestamped, block-averaged output samples
-// in a RingBuffer, and counts every error, drop and re-initialisation. The daemon runs it on its own
-// thread; docs/SAMPLING.md explains the timing.
+// in a RingBuffer, and counts every error, drop and re-initialisation. It runs inside the caller's event
+// loop (poll_fd(), deadline_ns(), step(0)) or on a thread of its own (run()); docs/SAMPLING.md explains
+// the timing.
 #pragma once
 
 #include <array>
@@ -122,6 +123,12 @@ public:
     void wake();
     int wake_fd() const { return wake_fd_.get(); }
 
+    // For an event loop that owns the thread: poll_fd() (an epoll descriptor holding the wake eventfd
+    // and, while streaming, the interrupt source) is readable when step(0) has an event to take, and
+    // deadline_ns() is the clock time of its next timed duty (re-probe, verify, missed-edge poll).
+    int poll_fd() const { return epoll_fd_.get(); }
+    int64_t deadline_ns() const { return next_deadline_ns(clock_.now_ns()); }
+
     // A consistent snapshot, safe from any thread.
     SamplerStatus status() const;
     SamplerState state() const { return state_; }
@@ -138,7 +145,10 @@ private:
 
     int64_t next_deadline_ns(int64_t now) const;
     int64_t block_due_ns() const; // when a partly filled block completes (0: no such poll needed)
-    void wait(int timeout_ms, bool with_irq, bool& irq_ready);
+    void wait(int timeout_ms, bool& irq_ready);
+    // Keeps the interrupt source in poll_fd() exactly while streaming: edges mean nothing in other
+    // states, and a pending one must not keep a level-triggered poll_fd() readable.
+    void watch_irq_while_streaming();
     void try_init(int64_t now);
     void enter_fault(ReinitCause cause, const Error& error, int64_t now);
     void enter_absent(const Error& error, int64_t now, bool already_absent);
@@ -160,6 +170,8 @@ private:
     InterruptSource* irq_;
     std::unique_ptr<InterruptSource> own_pacer_;
     UniqueFd wake_fd_;
+    UniqueFd epoll_fd_;
+    bool irq_watched_ = false;
     Adxl345 device_;
     bool edge_anchored_; // irq edges are Watermark interrupts (not timer ticks) and anchor timestamps
     RatePlan plan_;
@@ -174,6 +186,7 @@ private:
     int64_t service_period_ns_ = 0;
     int consecutive_failures_ = 0;
     bool service_pending_ = false; // the last service failed: try again soon
+    int64_t retry_at_ns_ = 0; // when, while service_pending_
     std::optional<uint8_t> devid_;
     std::string last_error_;
     bool error_changed_ = false;

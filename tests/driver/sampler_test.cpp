@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <poll.h>
 
 #include "driver/sampler.h"
 #include "sim/simulated_adxl345.h"
@@ -277,6 +278,76 @@ TEST_F(SamplerTest, RetriesAbsorbShortNackBurstsWithoutReinit)
     EXPECT_EQ(status.counters.i2c_failures, 0u);
     EXPECT_EQ(status.counters.reinits, 0u);
     EXPECT_EQ(status.counters.lost_device_samples, 0u);
+}
+
+// The daemon's event loop waits on poll_fd() and steps the sampler with step(0): the descriptor is
+// readable when a Watermark edge waits, not after the step took it, and not while the sampler is in a
+// fault, where edges mean nothing and a level-triggered wait must not spin on them.
+TEST_F(SamplerTest, PollFdIsReadableExactlyWhenAnEdgeWaitsWhileStreaming)
+{
+    auto readable = [&] {
+        pollfd p { sampler->poll_fd(), POLLIN, 0 };
+        return ::poll(&p, 1, 0) == 1 && (p.revents & POLLIN) != 0;
+    };
+    start();
+    ASSERT_EQ(sampler->state(), SamplerState::kStreaming);
+    int edges_seen = 0;
+    for (int i = 0; i < 100; ++i) { // 500 ms in 5 ms steps, an edge every 25 ms
+        clock.advance_ns(5 * kMs);
+        sim.update();
+        if (readable()) {
+            ++edges_seen;
+            sampler->step(0);
+            EXPECT_FALSE(readable()) << "step " << i;
+        }
+    }
+    EXPECT_GE(edges_seen, 19);
+    EXPECT_GE(take_samples().size(), 19u);
+
+    sim.inject_nack(1000);
+    for (int i = 0; i < 400 && sampler->state() == SamplerState::kStreaming; ++i)
+        run_for(5 * kMs);
+    ASSERT_NE(sampler->state(), SamplerState::kStreaming);
+    sim.inject_nack(0);
+    clock.advance_ns(50 * kMs); // the device keeps measuring: edges come, unserviced
+    sim.update();
+    EXPECT_FALSE(readable());
+    EXPECT_GT(sampler->deadline_ns(), 0);
+}
+
+// A failed service is tried again at a fixed time: an event loop busy with other events, which steps
+// the sampler when deadline_ns() has come, must not see that time move away as the clock advances.
+TEST_F(SamplerTest, AFailedServiceIsRetriedAtAFixedDeadline)
+{
+    start();
+    run_for(200 * kMs);
+    take_samples();
+    // Let the next edge come, and make every attempt of the service's first operation fail.
+    for (int i = 0; i < 30; ++i) { // an edge every 25 ms
+        clock.advance_ns(kMs);
+        sim.update();
+        pollfd p { sampler->poll_fd(), POLLIN, 0 };
+        if (::poll(&p, 1, 0) == 1) {
+            sim.inject_nack(3);
+            sampler->step(0);
+            break;
+        }
+    }
+    ASSERT_EQ(sampler->status().counters.i2c_failures, 1u);
+    const int64_t retry_at = sampler->deadline_ns();
+    EXPECT_GT(retry_at, clock.now_ns());
+    EXPECT_LE(retry_at, clock.now_ns() + 10 * kMs);
+    clock.advance_ns(4 * kMs);
+    EXPECT_EQ(sampler->deadline_ns(), retry_at);
+    clock.advance_ns(retry_at - clock.now_ns());
+    sim.update();
+    sampler->step(0);
+    EXPECT_GT(sampler->deadline_ns(), retry_at);
+    EXPECT_FALSE(take_samples().empty()) << "the retried service read the FIFO";
+    run_for(300 * kMs);
+    EXPECT_GE(take_samples().size(), 11u);
+    EXPECT_EQ(sampler->status().counters.reinits, 0u);
+    EXPECT_EQ(sampler->status().counters.lost_device_samples, 0u);
 }
 
 // Time from the last failed transfer to streaming again.
