@@ -117,12 +117,7 @@ int main(int argc, char** argv)
         log::info(report);
     else
         log::notice(report);
-    if (auto s = (*sensor)->start(); !s) {
-        log::error(s.error().message());
-        return kExitUnavailable;
-    }
+    (*sensor)->use_realtime_priority();
     log::info("acceld " ACCELD_VERSION " started");
-    const int rc = server.run();
-    (*sensor)->stop();
-    return rc;
+    return server.run();
 }

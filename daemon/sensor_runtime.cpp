@@ -1,15 +1,12 @@
 // See sensor_runtime.h.
 #include "daemon/sensor_runtime.h"
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 #include <mutex>
-#include <thread>
 
-#include <pthread.h>
 #include <sched.h>
-#include <sys/eventfd.h>
-#include <unistd.h>
 
 #include "calib/recording.h"
 #include "daemon/log.h"
@@ -71,26 +68,10 @@ struct SensorRuntime::Impl {
     std::unique_ptr<driver::InterruptSource> own_irq;
     driver::InterruptSource* irq = nullptr;
     std::unique_ptr<driver::Sampler> sampler;
-    driver::UniqueFd event_fd;
-    std::jthread thread;
+    uint64_t seen = 0; // ring position after the last service()
     std::shared_ptr<const sim::Motion> replay_motion;
     std::atomic<bool> replay_started { false };
     std::string source_description;
-
-    void loop(std::stop_token stop)
-    {
-        uint64_t seen = ring->next_position();
-        while (!stop.stop_requested()) {
-            sampler->step(200);
-            const uint64_t head = ring->next_position();
-            if (head != seen) {
-                seen = head;
-                const uint64_t one = 1;
-                const ssize_t n = ::write(event_fd.get(), &one, sizeof one);
-                (void)n;
-            }
-        }
-    }
 };
 
 SensorRuntime::SensorRuntime(std::unique_ptr<Impl> impl)
@@ -98,10 +79,7 @@ SensorRuntime::SensorRuntime(std::unique_ptr<Impl> impl)
 {
 }
 
-SensorRuntime::~SensorRuntime()
-{
-    stop();
-}
+SensorRuntime::~SensorRuntime() = default;
 
 Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& config, const RunMode& mode)
 {
@@ -109,9 +87,6 @@ Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& confi
     impl->config = config;
     impl->mode = mode;
     impl->ring = std::make_unique<driver::RingBuffer<driver::Sample>>(config.sensor.ring_capacity);
-    impl->event_fd.reset(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
-    if (!impl->event_fd.valid())
-        return Error::from_errno(errno, "creating the sample eventfd");
 
     driver::SamplerConfig sc;
     sc.address = config.sensor.address;
@@ -173,50 +148,46 @@ Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& confi
         }
     }
     impl->sampler = std::make_unique<driver::Sampler>(*impl->bus, sc, impl->clock, *impl->ring, impl->irq);
+    impl->seen = impl->ring->next_position();
     return std::unique_ptr<SensorRuntime>(new SensorRuntime(std::move(impl)));
 }
 
-Status SensorRuntime::start()
+void SensorRuntime::use_realtime_priority() const
 {
-    if (impl_->thread.joinable())
-        return {};
-    Impl* impl = impl_.get();
-    impl_->thread = std::jthread([impl](std::stop_token stop) { impl->loop(stop); });
-    // The sampler thread alone runs SCHED_FIFO: a busy system or a burst of client work then delays no
-    // FIFO service, and waking the main loop for each sample does not preempt the sampler.
-    if (const int priority = impl_->config.sensor.realtime_priority; priority > 0) {
-        sched_param param {};
-        param.sched_priority = priority;
-        if (const int rc = pthread_setschedparam(impl_->thread.native_handle(), SCHED_FIFO, &param); rc == 0)
-            log::info("sampler thread: SCHED_FIFO priority " + std::to_string(priority));
-        else
-            log::notice("sampler thread: normal scheduling, as SCHED_FIFO priority "
-                + std::to_string(priority) + " was refused (" + std::strerror(rc)
-                + "): it needs CAP_SYS_NICE or LimitRTPRIO=" + std::to_string(priority)
-                + ", or set sensor.realtime_priority = 0");
-    }
-    return {};
+    const int priority = impl_->config.sensor.realtime_priority;
+    if (priority <= 0)
+        return;
+    sched_param param {};
+    param.sched_priority = priority;
+    if (::sched_setscheduler(0, SCHED_FIFO | SCHED_RESET_ON_FORK, &param) == 0)
+        log::info("event loop: SCHED_FIFO priority " + std::to_string(priority));
+    else
+        log::notice("event loop: normal scheduling, as SCHED_FIFO priority " + std::to_string(priority)
+            + " was refused (" + std::strerror(errno) + "): it needs CAP_SYS_NICE or LimitRTPRIO="
+            + std::to_string(priority) + ", or set sensor.realtime_priority = 0");
 }
 
-void SensorRuntime::stop()
+int SensorRuntime::fd() const
 {
-    if (impl_ && impl_->thread.joinable()) {
-        impl_->thread.request_stop();
-        impl_->sampler->wake();
-        impl_->thread.join();
-    }
+    return impl_->sampler->poll_fd();
 }
 
-int SensorRuntime::event_fd() const
+int SensorRuntime::timeout_ms() const
 {
-    return impl_->event_fd.get();
+    const int64_t wait_ns = impl_->sampler->deadline_ns() - impl_->clock.now_ns();
+    if (wait_ns <= 0)
+        return 0;
+    return static_cast<int>(std::min<int64_t>((wait_ns + 999'999) / 1'000'000, 60'000));
 }
 
-void SensorRuntime::clear_event()
+bool SensorRuntime::service()
 {
-    uint64_t v = 0;
-    const ssize_t n = ::read(impl_->event_fd.get(), &v, sizeof v);
-    (void)n;
+    impl_->sampler->step(0);
+    const uint64_t head = impl_->ring->next_position();
+    if (head == impl_->seen)
+        return false;
+    impl_->seen = head;
+    return true;
 }
 
 const driver::RingBuffer<driver::Sample>& SensorRuntime::ring() const

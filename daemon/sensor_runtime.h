@@ -1,6 +1,7 @@
 // The sensor side of acceld: the bus (the kernel's /dev/i2c-N or the simulated ADXL345), the
-// interrupt source, the driver's Sampler on its own thread writing the ring, and an eventfd that tells
-// the event loop when samples were published.
+// interrupt source, and the driver's Sampler writing the ring. The daemon's event loop services the
+// sampler itself (fd(), timeout_ms(), service()): one thread takes the interrupt and sends the sample,
+// so a sample costs one wake-up, not two.
 #pragma once
 
 #include <atomic>
@@ -41,14 +42,17 @@ public:
     SensorRuntime(const SensorRuntime&) = delete;
     SensorRuntime& operator=(const SensorRuntime&) = delete;
 
-    // Starts the sampler thread.
-    Status start();
-    // Stops and joins it.
-    void stop();
+    // Puts the calling thread (the event loop) at SCHED_FIFO sensor.realtime_priority, so that a busy
+    // system delays no FIFO service; threads it starts afterwards (the calibration fit) get normal
+    // scheduling. Without the privilege it logs why and keeps normal scheduling.
+    void use_realtime_priority() const;
 
-    // Readable when the sampler published samples; read() it to rearm.
-    int event_fd() const;
-    void clear_event();
+    // Readable when the sampler has an event to take (an interrupt, a wake-up).
+    int fd() const;
+    // Milliseconds until the sampler's next timed duty (re-probe, verify, missed-edge poll); 0: due now.
+    int timeout_ms() const;
+    // One round of the sampler without blocking; true when it put new samples in the ring.
+    bool service();
 
     const driver::RingBuffer<driver::Sample>& ring() const;
 

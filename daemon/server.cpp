@@ -278,7 +278,7 @@ struct Server::Impl {
                     + "\"; only root may calibrate");
         }
         for (int fd : { listen_fd.get(), signal_fd.get(), status_timer.get(), fit_event.get(),
-                 sensor.event_fd(), watchdog_timer.get() }) {
+                 sensor.fd(), watchdog_timer.get() }) {
             if (fd >= 0)
                 add_fd(fd, EPOLLIN);
         }
@@ -308,15 +308,23 @@ struct Server::Impl {
         sd_notify(0, "READY=1");
         epoll_event events[64];
         while (!stopping) {
-            const int n = ::epoll_wait(epoll.get(), events, 64, -1);
+            const int n = ::epoll_wait(epoll.get(), events, 64, sensor.timeout_ms());
             if (n < 0) {
                 if (errno == EINTR)
                     continue;
                 log::error(Error::from_errno(errno, "epoll_wait").message());
                 return 1;
             }
-            for (int i = 0; i < n; ++i)
-                dispatch(events[i]);
+            // The sensor first: its sample goes out before any client request is handled. Every other
+            // timer is a descriptor, so a wait that timed out ended for the sensor's timed duty.
+            const bool sensor_event
+                = std::any_of(events, events + n, [&](const epoll_event& e) { return e.data.fd == sensor.fd(); });
+            if ((sensor_event || n == 0 || sensor.timeout_ms() == 0) && sensor.service())
+                publish();
+            for (int i = 0; i < n; ++i) {
+                if (events[i].data.fd != sensor.fd())
+                    dispatch(events[i]);
+            }
             reap();
         }
         sd_notify(0, "STOPPING=1");
@@ -329,8 +337,6 @@ struct Server::Impl {
         const int fd = ev.data.fd;
         if (fd == listen_fd.get())
             accept_clients();
-        else if (fd == sensor.event_fd())
-            publish();
         else if (fd == signal_fd.get())
             on_signal();
         else if (fd == status_timer.get()) {
@@ -721,7 +727,6 @@ struct Server::Impl {
 
     void publish()
     {
-        sensor.clear_event();
         const auto& ring = sensor.ring();
         const uint64_t head = ring.next_position();
         const uint64_t oldest = ring.oldest_position();
