@@ -3,6 +3,7 @@
 #include "daemon/protocol.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -52,10 +53,11 @@ void append_number(std::string& out, int decimals, double v)
         out += "null";
         return;
     }
+    // to_chars rounds exactly as printf's %.*f does, at a fraction of the cost of the stdio machinery.
     char buf[48];
-    const int n = std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-    if (n > 0)
-        out.append(buf, static_cast<size_t>(n));
+    const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
+    if (ec == std::errc())
+        out.append(buf, end);
 }
 
 } // namespace
