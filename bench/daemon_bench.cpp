@@ -1,7 +1,10 @@
 // acceld under load, measured from outside: the real daemon on the simulated sensor, N watchers on its
 // socket. Prints CPU per second (from the scheduler's accounting), resident memory, the latency from each
 // sample's timestamp ("mono", when its newest device sample was measured) to its receipt here (p50, p99), and
-// samples lost (seq gaps and "dropped" fields). Asserts nothing.
+// samples lost (seq gaps and "dropped" fields). Beside each case it measures, over the same seconds, a
+// reference: a thread that wakes on a timerfd at the same rate and sends one sample-sized line to one
+// reader per wake, the least any daemon can spend per sample on this machine at that moment. Asserts
+// nothing.
 // Usage: daemon_bench [SECONDS per case, default 10]
 #include <algorithm>
 #include <chrono>
@@ -12,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <atomic>
 #include <string>
 #include <thread>
 #include <vector>
@@ -21,6 +25,8 @@
 #include <poll.h>
 #include <spawn.h>
 #include <sys/socket.h>
+#include <sys/syscall.h>
+#include <sys/timerfd.h>
 #include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -67,8 +73,65 @@ void proc_figures(pid_t pid, double& cpu_s, long& rss_kib)
     }
 }
 
+// The reference: a ticker thread (timerfd at rate_hz, one 160-byte send per tick) and a reader thread
+// that discards what it receives. Only the ticker's CPU is the figure.
+class Reference {
+public:
+    explicit Reference(int rate_hz)
+    {
+        ::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, pair_);
+        reader_ = std::thread([this] {
+            char buf[4096];
+            while (::read(pair_[1], buf, sizeof buf) > 0) {
+            }
+        });
+        ticker_ = std::thread([this, rate_hz] {
+            tid_ = static_cast<pid_t>(::syscall(SYS_gettid));
+            const int tfd = ::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC);
+            const long period = 1'000'000'000L / rate_hz;
+            itimerspec spec { { period / 1'000'000'000L, period % 1'000'000'000L },
+                { period / 1'000'000'000L, period % 1'000'000'000L } };
+            ::timerfd_settime(tfd, 0, &spec, nullptr);
+            const std::string line = std::string(159, 'x') + '\n';
+            while (!stop_) {
+                uint64_t ticks = 0;
+                if (::read(tfd, &ticks, sizeof ticks) != sizeof ticks)
+                    break;
+                (void)::send(pair_[0], line.data(), line.size(), MSG_NOSIGNAL);
+            }
+            ::close(tfd);
+        });
+        while (tid_ == 0)
+            std::this_thread::yield();
+    }
+    ~Reference()
+    {
+        stop_ = true;
+        ticker_.join();
+        ::shutdown(pair_[0], SHUT_RDWR);
+        reader_.join();
+        ::close(pair_[0]);
+        ::close(pair_[1]);
+    }
+    double cpu_seconds() const
+    {
+        std::ifstream in("/proc/self/task/" + std::to_string(tid_) + "/schedstat");
+        double ns = 0;
+        in >> ns;
+        return ns / 1e9;
+    }
+
+private:
+    int pair_[2] = { -1, -1 };
+    std::atomic<bool> stop_ { false };
+    std::atomic<pid_t> tid_ { 0 };
+    std::thread reader_, ticker_;
+};
+
 struct Result {
     double cpu_percent = 0;
+    double cpu_median_percent = 0; // of the one-second windows
+    double reference_percent = 0;
     long rss_kib = 0;
     double p50_ms = 0, p99_ms = 0;
     uint64_t received = 0, lost = 0;
@@ -103,8 +166,11 @@ Result run_case(int rate_hz, int watchers, double seconds)
         (void)::send(w.fd, req, sizeof req - 1, MSG_NOSIGNAL);
     }
     acceld::MonotonicClock clock;
+    Reference reference(rate_hz);
     std::vector<double> latency_ms;
-    double t0 = 0, t1 = 0;
+    std::vector<double> window_percent;
+    double t0 = 0, t1 = 0, ref0 = 0, window_cpu = 0;
+    int64_t window_start = 0;
     long rss = 0;
     // The first second (the backlog since connecting, start-up) is read but not measured.
     const int64_t start = clock.now_ns() + kNsPerSecondBench;
@@ -117,10 +183,20 @@ Result run_case(int rate_hz, int watchers, double seconds)
         if (!counting && clock.now_ns() >= start) {
             counting = true;
             proc_figures(pid, t0, rss);
+            ref0 = reference.cpu_seconds();
+            window_cpu = t0;
+            window_start = clock.now_ns();
             for (auto& w : ws) {
                 w.received = 0;
                 w.lost = 0;
             }
+        }
+        if (counting && clock.now_ns() - window_start >= kNsPerSecondBench) {
+            const double cpu = acceld::process_cpu_seconds(pid);
+            const int64_t now = clock.now_ns();
+            window_percent.push_back(100.0 * (cpu - window_cpu) * 1e9 / static_cast<double>(now - window_start));
+            window_cpu = cpu;
+            window_start = now;
         }
         if (::poll(pfds.data(), pfds.size(), 100) <= 0)
             continue;
@@ -156,9 +232,15 @@ Result run_case(int rate_hz, int watchers, double seconds)
         }
     }
     proc_figures(pid, t1, rss);
+    const double ref1 = reference.cpu_seconds();
     const double elapsed = static_cast<double>(clock.now_ns() - start) / 1e9;
     Result r;
     r.cpu_percent = 100.0 * (t1 - t0) / elapsed;
+    r.reference_percent = 100.0 * (ref1 - ref0) / elapsed;
+    if (!window_percent.empty()) {
+        std::sort(window_percent.begin(), window_percent.end());
+        r.cpu_median_percent = window_percent[window_percent.size() / 2];
+    }
     r.rss_kib = rss;
     std::sort(latency_ms.begin(), latency_ms.end());
     if (!latency_ms.empty()) {
@@ -215,12 +297,14 @@ int main(int argc, char** argv)
     };
     const Case cases[] = { { 40, 1 }, { 40, 64 }, { 3200, 16 } };
     std::printf("acceld --simulate, %.0f s per case, %ld cores\n", seconds, sysconf(_SC_NPROCESSORS_ONLN));
-    std::printf("%7s %8s %9s %9s %10s %10s %10s %6s  daemon counters\n", "rate_hz", "watchers", "cpu_%",
-        "rss_MiB", "p50_ms", "p99_ms", "received", "lost");
+    std::printf("cpu_%%: the daemon's CPU over the whole case; cpu_med_%%: median of its one-second windows;\n"
+                "ref_%%: the reference thread (one timerfd wake-up and one send per sample) over the same time\n");
+    std::printf("%7s %8s %9s %9s %9s %9s %10s %10s %10s %6s  daemon counters\n", "rate_hz", "watchers", "cpu_%",
+        "cpu_med_%", "ref_%", "rss_MiB", "p50_ms", "p99_ms", "received", "lost");
     for (const auto& c : cases) {
         const Result r = run_case(c.rate, c.watchers, seconds);
-        std::printf("%7d %8d %9.3f %9.2f %10.2f %10.2f %10llu %6llu  %s\n", c.rate, c.watchers, r.cpu_percent,
-            static_cast<double>(r.rss_kib) / 1024.0, r.p50_ms, r.p99_ms,
+        std::printf("%7d %8d %9.3f %9.3f %9.3f %9.2f %10.2f %10.2f %10llu %6llu  %s\n", c.rate, c.watchers,
+            r.cpu_percent, r.cpu_median_percent, r.reference_percent, static_cast<double>(r.rss_kib) / 1024.0, r.p50_ms, r.p99_ms,
             static_cast<unsigned long long>(r.received), static_cast<unsigned long long>(r.lost),
             r.counters.dump().c_str());
         std::fflush(stdout);
