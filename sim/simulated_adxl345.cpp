@@ -70,8 +70,9 @@ Result<std::optional<int64_t>> SimulatedInterruptLine::consume()
     if (::read(fd_, &count, sizeof count) < 0) {
         if (errno != EAGAIN)
             return Error::from_errno(errno, name_ + ": read");
-    } else if (timer_driven_) {
-        armed_for_ns_ = -1; // it fired, and a one-shot timer disarms itself
+    } else if (timer_driven_ && count > 0) {
+        // It fired `count` times: a one-shot timer is now disarmed, a periodic one is due again.
+        armed_for_ns_ = armed_repeat_ns_ > 0 ? armed_for_ns_ + static_cast<int64_t>(count) * armed_repeat_ns_ : -1;
     }
     const int64_t now = device_.clock_.now_ns();
     // An edge found now is taken by this call: no need to make the descriptor readable for it.
@@ -448,6 +449,7 @@ void SimulatedAdxl345::refresh_pins_locked(int64_t t_ns)
                 spec.it_value.tv_nsec = 1;
                 timerfd_settime(line->fd_, TFD_TIMER_ABSTIME, &spec, nullptr);
                 line->armed_for_ns_ = 0;
+                line->armed_repeat_ns_ = 0;
             } else {
                 const uint64_t one = 1;
                 (void)::write(line->fd_, &one, sizeof one);
@@ -457,7 +459,7 @@ void SimulatedAdxl345::refresh_pins_locked(int64_t t_ns)
     }
 }
 
-std::optional<int64_t> SimulatedAdxl345::predict_next_edge_locked(int pin, int64_t) const
+std::optional<SimulatedAdxl345::EdgeTime> SimulatedAdxl345::predict_next_edge_locked(int pin, int64_t) const
 {
     const SimulatedInterruptLine& line = pin == 2 ? *int2_ : *int1_;
     if (line.level_ || !measuring_locked() || (regs_[kDataFormat] & kIntInvert))
@@ -466,19 +468,32 @@ std::optional<int64_t> SimulatedAdxl345::predict_next_edge_locked(int pin, int64
     const uint8_t watched = regs_[kIntEnable] & mapped;
     const int mode = fifo_mode_locked();
     uint64_t ticks = UINT64_MAX;
-    if (watched & kDataReady)
+    uint64_t repeat_ticks = 0;
+    if (watched & kDataReady) {
         ticks = 1;
+        repeat_ticks = 1;
+    }
     if ((watched & kWatermark) && mode != kFifoBypass) {
         const int wm = regs_[kFifoCtl] & kFifoSamplesMask;
-        ticks = std::min<uint64_t>(ticks, static_cast<uint64_t>(std::max(1, wm - fifo_count_)));
+        const auto to_watermark = static_cast<uint64_t>(std::max(1, wm - fifo_count_));
+        if (to_watermark < ticks) {
+            ticks = to_watermark;
+            repeat_ticks = static_cast<uint64_t>(std::max(1, wm));
+        }
     }
     if (watched & kOverrun) {
         const int to_overrun = mode == kFifoBypass ? (data_unread_ ? 1 : 2) : kFifoDepth + 1 - fifo_count_;
-        ticks = std::min<uint64_t>(ticks, static_cast<uint64_t>(std::max(1, to_overrun)));
+        const auto overrun_ticks = static_cast<uint64_t>(std::max(1, to_overrun));
+        if (overrun_ticks < ticks) {
+            ticks = overrun_ticks;
+            repeat_ticks = 0;
+        }
     }
     if (ticks == UINT64_MAX)
         return std::nullopt;
-    return tick_origin_ns_ + static_cast<int64_t>(ticks_done_ + ticks) * period_ns_locked();
+    const int64_t period = period_ns_locked();
+    return EdgeTime { tick_origin_ns_ + static_cast<int64_t>(ticks_done_ + ticks) * period,
+        static_cast<int64_t>(repeat_ticks) * period };
 }
 
 void SimulatedAdxl345::rearm_lines_locked(int64_t now_ns, bool popping)
@@ -488,22 +503,31 @@ void SimulatedAdxl345::rearm_lines_locked(int64_t now_ns, bool popping)
             continue;
         if (line->pending_edge_ns_)
             continue; // already armed to fire at once
+        // A line that is high rises again only after a drain: leave a running timer alone (an expiry
+        // before then finds no edge) rather than pay to stop it and start it again.
+        if (line->level_ && line->armed_for_ns_ > 0 && measuring_locked())
+            continue;
+        // In the middle of a drain the FIFO still holds entries the reader is taking: the edge they
+        // would bring is not coming. The drain's last entry, or the next register access, re-arms.
+        if (popping && fifo_count_ > 0 && line->armed_for_ns_ > now_ns)
+            continue;
         const auto next = predict_next_edge_locked(line->pin_, now_ns);
-        const int64_t want = next ? std::max<int64_t>(*next, 1) : -1;
-        if (want == line->armed_for_ns_)
+        const int64_t want = next ? std::max<int64_t>(next->at_ns, 1) : -1;
+        const int64_t repeat = next ? next->repeat_ns : 0;
+        if (want == line->armed_for_ns_ && repeat == line->armed_repeat_ns_)
             continue;
-        // Draining the FIFO moves the edge later at every entry: keep the earlier time armed (the next
-        // register access re-arms; at worst the line fires early and consume() finds no edge) rather
-        // than pay a timerfd_settime per entry.
-        if (popping && want > 0 && line->armed_for_ns_ > now_ns && want > line->armed_for_ns_)
-            continue;
+        // Edges recur every `repeat` while the reader drains the FIFO at each one: a periodic timer
+        // then needs no re-arming at all.
         itimerspec spec {};
         if (want > 0) {
             spec.it_value.tv_sec = want / kNsPerSecond;
             spec.it_value.tv_nsec = want % kNsPerSecond;
+            spec.it_interval.tv_sec = repeat / kNsPerSecond;
+            spec.it_interval.tv_nsec = repeat % kNsPerSecond;
         }
         timerfd_settime(line->fd_, TFD_TIMER_ABSTIME, &spec, nullptr);
         line->armed_for_ns_ = want;
+        line->armed_repeat_ns_ = want > 0 ? repeat : 0;
     }
 }
 

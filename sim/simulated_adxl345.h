@@ -70,7 +70,8 @@ private:
     bool level_ = false;
     std::optional<int64_t> pending_edge_ns_;
     uint64_t edges_ = 0;
-    int64_t armed_for_ns_ = -1;
+    int64_t armed_for_ns_ = -1; // the timer's next expiry (-1: disarmed)
+    int64_t armed_repeat_ns_ = 0; // its interval (0: one-shot)
     bool consuming_ = false; // inside consume(): an edge found is returned, not signalled
 };
 
@@ -160,7 +161,13 @@ private:
     void refresh_pins_locked(int64_t t_ns);
     // `popping`: the transfer only read FIFO data, which moves the next edge later, never earlier.
     void rearm_lines_locked(int64_t now_ns, bool popping = false);
-    std::optional<int64_t> predict_next_edge_locked(int pin, int64_t now_ns) const;
+    // When the next rising edge comes if nothing else is read, and the interval at which edges then
+    // recur while each one's FIFO is drained at once (0: no such rhythm).
+    struct EdgeTime {
+        int64_t at_ns = 0;
+        int64_t repeat_ns = 0;
+    };
+    std::optional<EdgeTime> predict_next_edge_locked(int pin, int64_t now_ns) const;
     int64_t period_ns_locked() const;
     bool measuring_locked() const;
     int fifo_mode_locked() const;
