@@ -5,6 +5,7 @@ add_executable(daemon_tests
   config_test.cpp
   end_to_end_test.cpp
   protocol_test.cpp
+  sensor_runtime_test.cpp
   test_daemon.cpp)
 target_link_libraries(daemon_tests PRIVATE acceld_daemon GTest::gtest_main)
 target_compile_definitions(daemon_tests PRIVATE

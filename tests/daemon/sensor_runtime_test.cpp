@@ -1,0 +1,73 @@
+// SensorRuntime as the event loop drives it: waits on fd() for at most timeout_ms(), then service(),
+// against the simulated ADXL345 on the real clock; and the realtime priority it gives the loop, which
+// the threads the loop starts must not inherit.
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <sched.h>
+
+#include "daemon/config.h"
+#include "daemon/sensor_runtime.h"
+
+namespace acceld::daemon {
+namespace {
+
+std::unique_ptr<SensorRuntime> simulated_runtime(int realtime_priority)
+{
+    Config config;
+    config.sensor.rate_hz = 40;
+    config.sensor.realtime_priority = realtime_priority;
+    auto runtime = SensorRuntime::create(config, RunMode { "level", "" });
+    EXPECT_TRUE(runtime.ok()) << runtime.error().message();
+    return runtime.ok() ? std::move(*runtime) : nullptr;
+}
+
+TEST(SensorRuntime, ServicedFromAnEventLoopItStreamsWithOneWakeUpPerSample)
+{
+    auto runtime = simulated_runtime(0);
+    ASSERT_TRUE(runtime);
+    int wakes = 0, with_samples = 0;
+    // Two seconds of the daemon's loop, bounded by iterations so that a failure cannot hang.
+    MonotonicClock clock;
+    const int64_t end = clock.now_ns() + 2 * kNsPerSecond;
+    while (clock.now_ns() < end && wakes < 10'000) {
+        pollfd p { runtime->fd(), POLLIN, 0 };
+        const int n = ::poll(&p, 1, runtime->timeout_ms());
+        ++wakes;
+        if ((n == 1 || runtime->timeout_ms() == 0) && runtime->service())
+            ++with_samples;
+        else if (n == 0)
+            runtime->service(); // the timed duty (verify) the timeout was for
+    }
+    EXPECT_EQ(runtime->state(), "streaming");
+    const uint64_t samples = runtime->ring().next_position();
+    EXPECT_GE(samples, 60u); // 80 in two seconds at 40 Hz, less start-up
+    EXPECT_LE(samples, 82u);
+    // Each Watermark interrupt brings one output sample; the only other wake-ups are the register
+    // checks (two a second) and start-up.
+    EXPECT_GE(with_samples + 2, static_cast<int>(samples));
+    EXPECT_LE(wakes, static_cast<int>(samples) + 12) << "the loop woke without work";
+}
+
+TEST(SensorRuntime, RealtimePriorityIsTheLoopsAndNotInheritedByItsThreads)
+{
+    auto runtime = simulated_runtime(10);
+    ASSERT_TRUE(runtime);
+    int loop_policy = -1, child_policy = -1;
+    // On a thread of its own, so that the test runner keeps its scheduling.
+    std::thread loop([&] {
+        runtime->use_realtime_priority();
+        loop_policy = ::sched_getscheduler(0);
+        std::thread fit([&] { child_policy = ::sched_getscheduler(0); });
+        fit.join();
+    });
+    loop.join();
+    if ((loop_policy & ~SCHED_RESET_ON_FORK) != SCHED_FIFO)
+        GTEST_SKIP() << "SCHED_FIFO refused here (needs root, CAP_SYS_NICE or RLIMIT_RTPRIO)";
+    EXPECT_NE(loop_policy & SCHED_RESET_ON_FORK, 0);
+    EXPECT_EQ(child_policy, SCHED_OTHER);
+}
+
+} // namespace
+} // namespace acceld::daemon
