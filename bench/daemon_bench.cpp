@@ -132,6 +132,8 @@ struct Result {
     double cpu_percent = 0;
     double cpu_median_percent = 0; // of the one-second windows
     double reference_percent = 0;
+    double wakeups_per_sample = 0; // times a daemon thread was put on a CPU, per output sample
+    double cpu_us_per_sample = 0;
     long rss_kib = 0;
     double p50_ms = 0, p99_ms = 0;
     uint64_t received = 0, lost = 0;
@@ -169,7 +171,7 @@ Result run_case(int rate_hz, int watchers, double seconds)
     Reference reference(rate_hz);
     std::vector<double> latency_ms;
     std::vector<double> window_percent;
-    double t0 = 0, t1 = 0, ref0 = 0, window_cpu = 0;
+    double t0 = 0, t1 = 0, ref0 = 0, window_cpu = 0, slices0 = 0;
     int64_t window_start = 0;
     long rss = 0;
     // The first second (the backlog since connecting, start-up) is read but not measured.
@@ -184,6 +186,7 @@ Result run_case(int rate_hz, int watchers, double seconds)
             counting = true;
             proc_figures(pid, t0, rss);
             ref0 = reference.cpu_seconds();
+            slices0 = acceld::process_sched_figures(pid).timeslices;
             window_cpu = t0;
             window_start = clock.now_ns();
             for (auto& w : ws) {
@@ -232,11 +235,15 @@ Result run_case(int rate_hz, int watchers, double seconds)
         }
     }
     proc_figures(pid, t1, rss);
+    const double slices1 = acceld::process_sched_figures(pid).timeslices;
     const double ref1 = reference.cpu_seconds();
     const double elapsed = static_cast<double>(clock.now_ns() - start) / 1e9;
     Result r;
     r.cpu_percent = 100.0 * (t1 - t0) / elapsed;
     r.reference_percent = 100.0 * (ref1 - ref0) / elapsed;
+    const double samples = elapsed * rate_hz;
+    r.wakeups_per_sample = (slices1 - slices0) / samples;
+    r.cpu_us_per_sample = (t1 - t0) * 1e6 / samples;
     if (!window_percent.empty()) {
         std::sort(window_percent.begin(), window_percent.end());
         r.cpu_median_percent = window_percent[window_percent.size() / 2];
@@ -298,13 +305,15 @@ int main(int argc, char** argv)
     const Case cases[] = { { 40, 1 }, { 40, 64 }, { 3200, 16 } };
     std::printf("acceld --simulate, %.0f s per case, %ld cores\n", seconds, sysconf(_SC_NPROCESSORS_ONLN));
     std::printf("cpu_%%: the daemon's CPU over the whole case; cpu_med_%%: median of its one-second windows;\n"
-                "ref_%%: the reference thread (one timerfd wake-up and one send per sample) over the same time\n");
-    std::printf("%7s %8s %9s %9s %9s %9s %10s %10s %10s %6s  daemon counters\n", "rate_hz", "watchers", "cpu_%",
-        "cpu_med_%", "ref_%", "rss_MiB", "p50_ms", "p99_ms", "received", "lost");
+                "ref_%%: the reference thread (one timerfd wake-up and one send per sample) over the same time;\n"
+                "wakes and us: the daemon's wake-ups (times its threads were put on a CPU) and CPU per output sample\n");
+    std::printf("%7s %8s %9s %9s %9s %6s %7s %9s %10s %10s %10s %6s  daemon counters\n", "rate_hz", "watchers",
+        "cpu_%", "cpu_med_%", "ref_%", "wakes", "us", "rss_MiB", "p50_ms", "p99_ms", "received", "lost");
     for (const auto& c : cases) {
         const Result r = run_case(c.rate, c.watchers, seconds);
-        std::printf("%7d %8d %9.3f %9.3f %9.3f %9.2f %10.2f %10.2f %10llu %6llu  %s\n", c.rate, c.watchers,
-            r.cpu_percent, r.cpu_median_percent, r.reference_percent, static_cast<double>(r.rss_kib) / 1024.0, r.p50_ms, r.p99_ms,
+        std::printf("%7d %8d %9.3f %9.3f %9.3f %6.2f %7.1f %9.2f %10.2f %10.2f %10llu %6llu  %s\n", c.rate,
+            c.watchers, r.cpu_percent, r.cpu_median_percent, r.reference_percent, r.wakeups_per_sample,
+            r.cpu_us_per_sample, static_cast<double>(r.rss_kib) / 1024.0, r.p50_ms, r.p99_ms,
             static_cast<unsigned long long>(r.received), static_cast<unsigned long long>(r.lost),
             r.counters.dump().c_str());
         std::fflush(stdout);
