@@ -1,4 +1,4 @@
-// A fixed-capacity, overwrite-oldest ring of samples: one writer (the sampler thread), any number of
+// A fixed-capacity, overwrite-oldest ring of samples: one writer (the sampler), any number of
 // readers on other threads, no allocation after construction and no lock at all. Each slot is a
 // seqlock whose payload is held in atomic words (release stores, acquire loads), so readers never
 // block the writer and a torn read is detected, not returned.

@@ -133,7 +133,7 @@ public:
     SamplerStatus status() const;
     SamplerState state() const { return state_; }
     const RatePlan& plan() const { return plan_; }
-    // The device (for tests and accelctl probe, from the sampler's own thread only).
+    // The device (for tests and accelctl probe, from the thread that steps the sampler only).
     Adxl345& device() { return device_; }
 
 private:
