@@ -171,12 +171,30 @@ Result run_case(int rate_hz, int watchers, double seconds)
     Reference reference(rate_hz);
     std::vector<double> latency_ms;
     std::vector<double> window_percent;
-    double t0 = 0, t1 = 0, ref0 = 0, window_cpu = 0, slices0 = 0;
-    int64_t window_start = 0;
+    double t0 = 0, t1 = 0, ref0 = 0, slices0 = 0;
     long rss = 0;
     // The first second (the backlog since connecting, start-up) is read but not measured.
     const int64_t start = clock.now_ns() + kNsPerSecondBench;
     const int64_t end = start + static_cast<int64_t>(seconds * 1e9);
+    // The one-second CPU windows are read on a thread of their own: reading /proc in the receiving loop
+    // would delay the samples that arrive meanwhile and show in the latency tail.
+    std::atomic<bool> windows_done { false };
+    std::thread windows([&] {
+        while (clock.now_ns() < start)
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        double last_cpu = acceld::process_cpu_seconds(pid);
+        int64_t last = clock.now_ns();
+        while (!windows_done) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+            const int64_t now = clock.now_ns();
+            if (now - last < kNsPerSecondBench || now > end)
+                continue;
+            const double cpu = acceld::process_cpu_seconds(pid);
+            window_percent.push_back(100.0 * (cpu - last_cpu) * 1e9 / static_cast<double>(now - last));
+            last_cpu = cpu;
+            last = now;
+        }
+    });
     bool counting = false;
     std::vector<pollfd> pfds;
     for (auto& w : ws)
@@ -187,19 +205,10 @@ Result run_case(int rate_hz, int watchers, double seconds)
             proc_figures(pid, t0, rss);
             ref0 = reference.cpu_seconds();
             slices0 = acceld::process_sched_figures(pid).timeslices;
-            window_cpu = t0;
-            window_start = clock.now_ns();
             for (auto& w : ws) {
                 w.received = 0;
                 w.lost = 0;
             }
-        }
-        if (counting && clock.now_ns() - window_start >= kNsPerSecondBench) {
-            const double cpu = acceld::process_cpu_seconds(pid);
-            const int64_t now = clock.now_ns();
-            window_percent.push_back(100.0 * (cpu - window_cpu) * 1e9 / static_cast<double>(now - window_start));
-            window_cpu = cpu;
-            window_start = now;
         }
         if (::poll(pfds.data(), pfds.size(), 100) <= 0)
             continue;
@@ -235,6 +244,8 @@ Result run_case(int rate_hz, int watchers, double seconds)
         }
     }
     proc_figures(pid, t1, rss);
+    windows_done = true;
+    windows.join();
     const double slices1 = acceld::process_sched_figures(pid).timeslices;
     const double ref1 = reference.cpu_seconds();
     const double elapsed = static_cast<double>(clock.now_ns() - start) / 1e9;
