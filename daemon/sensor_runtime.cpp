@@ -2,6 +2,8 @@
 #include "daemon/sensor_runtime.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <mutex>
@@ -18,6 +20,12 @@
 #include "sim/simulated_adxl345.h"
 
 namespace acceld::daemon {
+
+double fifo_slack_seconds(const driver::RatePlan& plan)
+{
+    return static_cast<double>(static_cast<int>(driver::adxl345::kFifoDepth) - plan.watermark) / plan.native_hz;
+}
+
 namespace {
 
 // /dev/i2c-N opened on first use and re-opened after it vanished, so that a bus missing at start
@@ -69,6 +77,7 @@ struct SensorRuntime::Impl {
     driver::InterruptSource* irq = nullptr;
     std::unique_ptr<driver::Sampler> sampler;
     uint64_t seen = 0; // ring position after the last service()
+    std::string scheduling = "normal"; // the event loop's, once use_realtime_priority() chose
     std::shared_ptr<const sim::Motion> replay_motion;
     std::atomic<bool> replay_started { false };
     std::string source_description;
@@ -152,19 +161,36 @@ Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& confi
     return std::unique_ptr<SensorRuntime>(new SensorRuntime(std::move(impl)));
 }
 
-void SensorRuntime::use_realtime_priority() const
+void SensorRuntime::use_realtime_priority()
 {
     const int priority = impl_->config.sensor.realtime_priority;
     if (priority <= 0)
         return;
+    // Realtime scheduling is for a FIFO that overflows within a scheduling delay: with more room than
+    // that it would only cost every wake-up the realtime class's bookkeeping.
+    const driver::RatePlan& plan = impl_->sampler->plan();
+    if (plan.native_hz <= 0)
+        return; // an invalid rate: the sampler never streams
+    const double slack_s = fifo_slack_seconds(plan);
+    char slack[32];
+    std::snprintf(slack, sizeof slack, "%.0f ms", slack_s * 1e3);
+    if (slack_s >= kRealtimeBelowSlackS) {
+        log::info(std::string("event loop: normal scheduling; the FIFO holds ") + slack
+            + " beyond the watermark, more than a scheduling delay");
+        return;
+    }
     sched_param param {};
     param.sched_priority = priority;
-    if (::sched_setscheduler(0, SCHED_FIFO | SCHED_RESET_ON_FORK, &param) == 0)
-        log::info("event loop: SCHED_FIFO priority " + std::to_string(priority));
-    else
+    if (::sched_setscheduler(0, SCHED_FIFO | SCHED_RESET_ON_FORK, &param) == 0) {
+        impl_->scheduling = "SCHED_FIFO " + std::to_string(priority);
+        log::info("event loop: SCHED_FIFO priority " + std::to_string(priority) + ", as the FIFO holds only "
+            + slack + " beyond the watermark");
+    } else {
         log::notice("event loop: normal scheduling, as SCHED_FIFO priority " + std::to_string(priority)
             + " was refused (" + std::strerror(errno) + "): it needs CAP_SYS_NICE or LimitRTPRIO="
-            + std::to_string(priority) + ", or set sensor.realtime_priority = 0");
+            + std::to_string(priority) + ", or set sensor.realtime_priority = 0; the FIFO holds only " + slack
+            + " beyond the watermark");
+    }
 }
 
 int SensorRuntime::fd() const
@@ -307,6 +333,8 @@ nlohmann::json SensorRuntime::status_json() const
         { "rate_code", st.plan.rate_code },
         { "averaging", st.plan.averaging },
         { "watermark", st.plan.watermark },
+        { "fifo_slack_ms", st.plan.native_hz > 0 ? std::round(fifo_slack_seconds(st.plan) * 1e4) / 10 : 0.0 },
+        { "scheduling", impl_->scheduling },
         { "range_g", st.range_g },
         { "full_resolution", st.full_resolution },
         { "lsb_per_g", st.lsb_per_g },

@@ -15,10 +15,16 @@
 #include "common/clock.h"
 #include "common/status.h"
 #include "daemon/config.h"
+#include "driver/rate_plan.h"
 #include "driver/ring_buffer.h"
 #include "driver/sample.h"
 
 namespace acceld::daemon {
+
+// Below this much FIFO room beyond the watermark the event loop asks for realtime scheduling.
+inline constexpr double kRealtimeBelowSlackS = 0.1;
+// How long the FIFO can go unserviced after a Watermark interrupt before it overflows.
+double fifo_slack_seconds(const driver::RatePlan& plan);
 
 struct RunMode {
     std::string simulate; // scenario name; empty: the real device
@@ -42,10 +48,11 @@ public:
     SensorRuntime(const SensorRuntime&) = delete;
     SensorRuntime& operator=(const SensorRuntime&) = delete;
 
-    // Puts the calling thread (the event loop) at SCHED_FIFO sensor.realtime_priority, so that a busy
-    // system delays no FIFO service; threads it starts afterwards (the calibration fit) get normal
+    // Puts the calling thread (the event loop) at SCHED_FIFO sensor.realtime_priority when the FIFO's
+    // room beyond the watermark is shorter than kRealtimeBelowSlackS (from 400 Hz output up), so that a
+    // busy system delays no FIFO service; threads it starts afterwards (the calibration fit) get normal
     // scheduling. Without the privilege it logs why and keeps normal scheduling.
-    void use_realtime_priority() const;
+    void use_realtime_priority();
 
     // Readable when the sampler has an event to take (an interrupt, a wake-up).
     int fd() const;

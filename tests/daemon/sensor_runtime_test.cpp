@@ -1,6 +1,6 @@
 // SensorRuntime as the event loop drives it: waits on fd() for at most timeout_ms(), then service(),
-// against the simulated ADXL345 on the real clock; and the realtime priority it gives the loop, which
-// the threads the loop starts must not inherit.
+// against the simulated ADXL345 on the real clock; and the realtime priority it gives the loop when the
+// FIFO's room needs it, which the threads the loop starts must not inherit.
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -13,10 +13,10 @@
 namespace acceld::daemon {
 namespace {
 
-std::unique_ptr<SensorRuntime> simulated_runtime(int realtime_priority)
+std::unique_ptr<SensorRuntime> simulated_runtime(int realtime_priority, int rate_hz = 40)
 {
     Config config;
-    config.sensor.rate_hz = 40;
+    config.sensor.rate_hz = rate_hz;
     config.sensor.realtime_priority = realtime_priority;
     auto runtime = SensorRuntime::create(config, RunMode { "level", "" });
     EXPECT_TRUE(runtime.ok()) << runtime.error().message();
@@ -50,9 +50,39 @@ TEST(SensorRuntime, ServicedFromAnEventLoopItStreamsWithOneWakeUpPerSample)
     EXPECT_LE(wakes, static_cast<int>(samples) + 12) << "the loop woke without work";
 }
 
+// The FIFO's 32 entries less the watermark, at the native rate the rate plan picks.
+TEST(SensorRuntime, FifoSlackFollowsTheRatePlan)
+{
+    auto slack_ms = [](int hz) { return fifo_slack_seconds(driver::plan_rate(hz).value()) * 1e3; };
+    EXPECT_DOUBLE_EQ(slack_ms(40), 135); // 200 Hz, watermark 5
+    EXPECT_DOUBLE_EQ(slack_ms(100), 310); // 100 Hz, watermark 1
+    EXPECT_DOUBLE_EQ(slack_ms(200), 150); // watermark 2
+    EXPECT_DOUBLE_EQ(slack_ms(400), 70); // watermark 4
+    EXPECT_DOUBLE_EQ(slack_ms(3200), 5); // watermark 16
+    for (int hz = 201; hz <= 3200; ++hz)
+        EXPECT_LT(slack_ms(hz), kRealtimeBelowSlackS * 1e3) << hz << " Hz";
+}
+
+// At 40 Hz the FIFO holds 135 ms beyond the watermark: the loop keeps normal scheduling.
+TEST(SensorRuntime, AtFortyHertzTheLoopKeepsNormalScheduling)
+{
+    auto runtime = simulated_runtime(10, 40);
+    ASSERT_TRUE(runtime);
+    int policy = -1;
+    std::thread loop([&] {
+        runtime->use_realtime_priority();
+        policy = ::sched_getscheduler(0);
+    });
+    loop.join();
+    EXPECT_EQ(policy, SCHED_OTHER);
+    EXPECT_EQ(runtime->status_json()["scheduling"], "normal");
+    EXPECT_DOUBLE_EQ(runtime->status_json()["fifo_slack_ms"].get<double>(), 135);
+}
+
+// At 3200 Hz (5 ms of room) the loop asks for SCHED_FIFO; the threads it starts do not inherit it.
 TEST(SensorRuntime, RealtimePriorityIsTheLoopsAndNotInheritedByItsThreads)
 {
-    auto runtime = simulated_runtime(10);
+    auto runtime = simulated_runtime(10, 3200);
     ASSERT_TRUE(runtime);
     int loop_policy = -1, child_policy = -1;
     // On a thread of its own, so that the test runner keeps its scheduling.
@@ -63,10 +93,13 @@ TEST(SensorRuntime, RealtimePriorityIsTheLoopsAndNotInheritedByItsThreads)
         fit.join();
     });
     loop.join();
-    if ((loop_policy & ~SCHED_RESET_ON_FORK) != SCHED_FIFO)
+    if ((loop_policy & ~SCHED_RESET_ON_FORK) != SCHED_FIFO) {
+        EXPECT_EQ(runtime->status_json()["scheduling"], "normal");
         GTEST_SKIP() << "SCHED_FIFO refused here (needs root, CAP_SYS_NICE or RLIMIT_RTPRIO)";
+    }
     EXPECT_NE(loop_policy & SCHED_RESET_ON_FORK, 0);
     EXPECT_EQ(child_policy, SCHED_OTHER);
+    EXPECT_EQ(runtime->status_json()["scheduling"], "SCHED_FIFO 10");
 }
 
 } // namespace
