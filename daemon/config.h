@@ -24,7 +24,7 @@ struct SensorConfig {
     std::string mount_matrix = "1, 0, 0; 0, 1, 0; 0, 0, 1";
     Eigen::Matrix3d mount = Eigen::Matrix3d::Identity();
     double gravity = 9.80665; // m/s^2 per g, for the "ms2" field
-    int realtime_priority = 10; // SCHED_FIFO priority of the event loop, 1..99; 0: normal scheduling
+    int realtime_priority = 10; // SCHED_FIFO priority of the event loop when the FIFO's room needs it, 1..99; 0: never
 };
 
 struct InterruptConfig {
