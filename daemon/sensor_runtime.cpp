@@ -1,7 +1,6 @@
 // See sensor_runtime.h.
 #include "daemon/sensor_runtime.h"
 
-#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -200,10 +199,7 @@ int SensorRuntime::fd() const
 
 int SensorRuntime::timeout_ms() const
 {
-    const int64_t wait_ns = impl_->sampler->deadline_ns() - impl_->clock.now_ns();
-    if (wait_ns <= 0)
-        return 0;
-    return static_cast<int>(std::min<int64_t>((wait_ns + 999'999) / 1'000'000, 60'000));
+    return impl_->sampler->timeout_ms();
 }
 
 bool SensorRuntime::service()

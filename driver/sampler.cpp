@@ -242,6 +242,12 @@ int64_t Sampler::block_due_ns() const
     return std::max(due, next_block_poll_ns_); // a poll that found too few entries waits a period
 }
 
+int Sampler::timeout_ms() const
+{
+    const int64_t now = clock_.now_ns();
+    return ms_until(next_deadline_ns(now), now);
+}
+
 void Sampler::watch_irq_while_streaming()
 {
     const bool want = irq_ != nullptr && state_ == SamplerState::kStreaming;

@@ -128,6 +128,7 @@ public:
     // deadline_ns() is the clock time of its next timed duty (re-probe, verify, missed-edge poll).
     int poll_fd() const { return epoll_fd_.get(); }
     int64_t deadline_ns() const { return next_deadline_ns(clock_.now_ns()); }
+    int timeout_ms() const; // until deadline_ns(), rounded up; 0: due now
 
     // A consistent snapshot, safe from any thread.
     SamplerStatus status() const;
