@@ -136,6 +136,9 @@ Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& confi
             simc.error_model = scenario->error_model;
             impl->source_description = "simulated ADXL345, scenario " + scenario->name;
         }
+        // Its FIFO pops at once and its transfers take no bus time: the 5 us between FIFO reads, which
+        // a real bus's address bytes already cover, would here only spin.
+        sc.fifo_read_gap_ns = 0;
         auto device = std::make_unique<sim::SimulatedAdxl345>(impl->clock, simc);
         impl->simulated = device.get();
         impl->irq = &device->int_line(config.interrupt.pin);

@@ -239,8 +239,8 @@ Result<size_t> Adxl345::read_fifo(size_t entries, std::span<RawSample> out)
         // The datasheet asks for 5 us from the end of one data read to the next FIFO read; on a real
         // bus the next transfer's start and address bytes take longer, so this rarely sleeps.
         const int64_t since = clock_.now_ns() - last_data_read_ns_;
-        if (since < reg::kFifoReadGapNs && sleep_)
-            sleep_(reg::kFifoReadGapNs - since);
+        if (since < fifo_read_gap_ns_ && sleep_)
+            sleep_(fifo_read_gap_ns_ - since);
         auto sample = read_sample();
         if (!sample)
             return sample.error();

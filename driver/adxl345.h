@@ -111,6 +111,9 @@ public:
     // Pops `entries` FIFO entries (at most out.size()) into `out`, one burst each, 5 us apart.
     // Returns how many were read; on an error, the ones read before it are in `out`.
     Result<size_t> read_fifo(size_t entries, std::span<RawSample> out);
+    // The wait read_fifo() leaves between entries: the datasheet's 5 us by default; 0 for a device that
+    // pops its FIFO at once (the simulated ADXL345, whose transfers take no bus time).
+    void set_fifo_read_gap_ns(int64_t gap_ns) { fifo_read_gap_ns_ = gap_ns; }
     // Reads INT_SOURCE, which clears its latched bits; counts overruns.
     Result<uint8_t> read_int_source();
 
@@ -133,6 +136,7 @@ private:
     I2cDevice device_;
     const Clock& clock_;
     SleepFunction sleep_;
+    int64_t fifo_read_gap_ns_ = adxl345::kFifoReadGapNs;
     std::optional<Adxl345Config> config_;
     RegisterTable table_ {};
     bool mismatch_ = false;

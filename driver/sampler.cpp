@@ -108,6 +108,7 @@ Sampler::Sampler(
     , device_(bus_, config_.address, clock_, config_.retry, config_.sleep)
     , edge_anchored_(irq != nullptr)
 {
+    device_.set_fifo_read_gap_ns(config_.fifo_read_gap_ns);
     if (auto ok = validate(config_); !ok) {
         config_error_ = ok.error();
     } else {

@@ -54,6 +54,7 @@ struct SamplerConfig {
     InterruptPin pin = InterruptPin::kInt1; // the ADXL345 pin wired to the interrupt source
     RetryPolicy retry;
     SleepFunction sleep = sleep_for_ns; // retry backoff and the FIFO read gap
+    int64_t fifo_read_gap_ns = adxl345::kFifoReadGapNs; // see Adxl345::set_fifo_read_gap_ns
     int64_t verify_interval_ns = 500'000'000; // DEVID and the register table are read back this often
     int64_t reprobe_interval_ns = 500'000'000; // absent device or wrong DEVID: probe again this often
     int64_t fault_retry_ns = 100'000'000; // a failed configuration is retried after this

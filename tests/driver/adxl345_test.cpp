@@ -207,6 +207,36 @@ TEST_F(Adxl345Test, FifoDrainReadsEveryEntryWithOneBurstEach)
     EXPECT_EQ(device.overruns(), 0u);
 }
 
+// The datasheet's 5 us from the end of one data read to the next FIFO read, waited through the injected
+// sleep; a device that pops at once (the simulated ADXL345 in the daemon) may be read with no gap.
+TEST(Adxl345GapTest, FifoReadsAreFiveMicrosecondsApartUnlessTheGapIsZero)
+{
+    for (const int64_t gap : { adxl345::kFifoReadGapNs, int64_t { 0 } }) {
+        ManualClock clock;
+        sim::SimulatedAdxl345 sim { clock };
+        RecordingBus bus { sim, &clock };
+        int sleeps = 0;
+        auto sleep = testing::advancing_sleep(clock, sim);
+        Adxl345 device { bus, 0x53, clock, RetryPolicy {}, [&](int64_t ns) {
+                            ++sleeps;
+                            sleep(ns);
+                        } };
+        device.set_fifo_read_gap_ns(gap);
+        ASSERT_TRUE(device.configure(Adxl345Config {}).ok());
+        clock.advance_ns(105'000'000);
+        sim.update();
+        std::array<RawSample, 32> out {};
+        bus.transfers.clear();
+        sleeps = 0;
+        ASSERT_EQ(*device.read_fifo(10, out), 10u);
+        ASSERT_EQ(bus.transfers.size(), 10u);
+        for (size_t i = 1; i < bus.transfers.size(); ++i)
+            EXPECT_EQ(bus.transfers[i].at_ns - bus.transfers[i - 1].at_ns, gap) << "gap " << gap << ", entry " << i;
+        EXPECT_EQ(sleeps, gap > 0 ? 9 : 0);
+        EXPECT_EQ(out[9].counts[2], 256);
+    }
+}
+
 TEST_F(Adxl345Test, OverrunIsCountedFromIntSource)
 {
     ASSERT_TRUE(device.configure(Adxl345Config {}).ok());
