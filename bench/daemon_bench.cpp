@@ -2,12 +2,13 @@
 // socket. Prints CPU per second (from the scheduler's accounting), resident memory, the latency from each
 // sample's timestamp ("mono", when its newest device sample was measured) to its receipt here (p50, p99), and
 // samples lost (seq gaps and "dropped" fields). Beside each case it measures, over the same seconds, a
-// reference: a thread that wakes on a timerfd at the same rate and sends one sample-sized line to one
-// reader per wake, the least any daemon can spend per sample on this machine at that moment. Asserts
-// nothing.
+// reference: a thread that wakes on a timerfd as often as the daemon's interrupts come and sends their
+// samples' worth of lines to one reader per wake, the least any daemon can spend on this machine at that
+// moment. Asserts nothing.
 // Usage: daemon_bench [SECONDS per case, default 10]
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -62,6 +63,32 @@ int connect_to(const std::string& path)
     return fd;
 }
 
+// The daemon's STATUS object (discarded if it does not come), from a connection of its own.
+nlohmann::json daemon_status(const std::string& sock)
+{
+    const int c = connect_to(sock);
+    if (c < 0)
+        return nullptr;
+    const char req[] = "{\"cmd\":\"status\"}\n";
+    (void)::send(c, req, sizeof req - 1, MSG_NOSIGNAL);
+    std::string buf;
+    char tmp[65536];
+    while (std::count(buf.begin(), buf.end(), '\n') < 2) { // VERSION, then STATUS
+        pollfd p { c, POLLIN, 0 };
+        if (::poll(&p, 1, 2000) <= 0)
+            break;
+        const ssize_t n = ::read(c, tmp, sizeof tmp);
+        if (n <= 0)
+            break;
+        buf.append(tmp, static_cast<size_t>(n));
+    }
+    ::close(c);
+    const size_t nl = buf.find('\n');
+    if (nl == std::string::npos)
+        return nullptr;
+    return nlohmann::json::parse(buf.substr(nl + 1, buf.find('\n', nl + 1) - nl - 1), nullptr, false);
+}
+
 // CPU seconds (exact, see common/process_cpu.h), and VmRSS in KiB.
 void proc_figures(pid_t pid, double& cpu_s, long& rss_kib)
 {
@@ -73,11 +100,12 @@ void proc_figures(pid_t pid, double& cpu_s, long& rss_kib)
     }
 }
 
-// The reference: a ticker thread (timerfd at rate_hz, one 160-byte send per tick) and a reader thread
-// that discards what it receives. Only the ticker's CPU is the figure.
+// The reference: a ticker thread (a timerfd ticking as often as the daemon's interrupts come, one send
+// of as many 160-byte lines as the daemon has samples per interrupt) and a reader thread that discards
+// what it receives. Only the ticker's CPU is the figure.
 class Reference {
 public:
-    explicit Reference(int rate_hz)
+    Reference(double wakes_hz, size_t lines_per_wake)
     {
         ::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, pair_);
         reader_ = std::thread([this] {
@@ -85,14 +113,16 @@ public:
             while (::read(pair_[1], buf, sizeof buf) > 0) {
             }
         });
-        ticker_ = std::thread([this, rate_hz] {
+        ticker_ = std::thread([this, wakes_hz, lines_per_wake] {
             tid_ = static_cast<pid_t>(::syscall(SYS_gettid));
             const int tfd = ::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC);
-            const long period = 1'000'000'000L / rate_hz;
+            const auto period = static_cast<long>(1e9 / wakes_hz);
             itimerspec spec { { period / 1'000'000'000L, period % 1'000'000'000L },
                 { period / 1'000'000'000L, period % 1'000'000'000L } };
             ::timerfd_settime(tfd, 0, &spec, nullptr);
-            const std::string line = std::string(159, 'x') + '\n';
+            std::string line;
+            for (size_t i = 0; i < lines_per_wake; ++i)
+                line += std::string(159, 'x') + '\n';
             while (!stop_) {
                 uint64_t ticks = 0;
                 if (::read(tfd, &ticks, sizeof ticks) != sizeof ticks)
@@ -168,7 +198,13 @@ Result run_case(int rate_hz, int watchers, double seconds)
         (void)::send(w.fd, req, sizeof req - 1, MSG_NOSIGNAL);
     }
     acceld::MonotonicClock clock;
-    Reference reference(rate_hz);
+    // The reference wakes as often as the daemon is interrupted (its rate plan, from status).
+    double wakes_hz = rate_hz;
+    if (const auto st = daemon_status(sock); st.is_object() && st["sensor"].value("watermark", 0) > 0)
+        wakes_hz = st["sensor"].value("native_hz", 0.0) / st["sensor"]["watermark"].get<int>();
+    if (!(wakes_hz > 0) || wakes_hz > rate_hz)
+        wakes_hz = rate_hz;
+    Reference reference(wakes_hz, static_cast<size_t>(std::max(1.0, std::round(rate_hz / wakes_hz))));
     std::vector<double> latency_ms;
     std::vector<double> window_percent;
     double t0 = 0, t1 = 0, ref0 = 0, slices0 = 0;
@@ -270,30 +306,11 @@ Result run_case(int rate_hz, int watchers, double seconds)
         r.lost += w.lost;
     }
     // The daemon's own counters: device samples lost, samples it missed, messages it dropped.
-    if (int c = connect_to(sock); c >= 0) {
-        const char req[] = "{\"cmd\":\"status\"}\n";
-        (void)::send(c, req, sizeof req - 1, MSG_NOSIGNAL);
-        std::string buf;
-        char tmp[65536];
-        while (std::count(buf.begin(), buf.end(), '\n') < 2) {
-            pollfd p { c, POLLIN, 0 };
-            if (::poll(&p, 1, 2000) <= 0)
-                break;
-            const ssize_t n = ::read(c, tmp, sizeof tmp);
-            if (n <= 0)
-                break;
-            buf.append(tmp, static_cast<size_t>(n));
-        }
-        const size_t nl = buf.find('\n');
-        const auto st
-            = nlohmann::json::parse(buf.substr(nl + 1, buf.find('\n', nl + 1) - nl - 1), nullptr, false);
-        if (st.is_object()) {
-            r.counters = { { "lost_device_samples", st["sensor"]["counters"]["lost_device_samples"] },
-                { "overruns", st["sensor"]["counters"]["overruns"] },
-                { "missed_by_daemon", st["counters"]["missed_by_daemon"] },
-                { "dropped_messages", st["counters"]["dropped_messages"] } };
-        }
-        ::close(c);
+    if (const auto st = daemon_status(sock); st.is_object()) {
+        r.counters = { { "lost_device_samples", st["sensor"]["counters"]["lost_device_samples"] },
+            { "overruns", st["sensor"]["counters"]["overruns"] },
+            { "missed_by_daemon", st["counters"]["missed_by_daemon"] },
+            { "dropped_messages", st["counters"]["dropped_messages"] } };
     }
     for (auto& w : ws)
         ::close(w.fd);
@@ -316,7 +333,8 @@ int main(int argc, char** argv)
     const Case cases[] = { { 40, 1 }, { 40, 64 }, { 3200, 16 } };
     std::printf("acceld --simulate, %.0f s per case, %ld cores\n", seconds, sysconf(_SC_NPROCESSORS_ONLN));
     std::printf("cpu_%%: the daemon's CPU over the whole case; cpu_med_%%: median of its one-second windows;\n"
-                "ref_%%: the reference thread (one timerfd wake-up and one send per sample) over the same time;\n"
+                "ref_%%: the reference thread (a timerfd wake-up and one send per interrupt of the daemon) over the\n"
+                "same time;\n"
                 "wakes and us: the daemon's wake-ups (times its threads were put on a CPU) and CPU per output sample\n");
     std::printf("%7s %8s %9s %9s %9s %6s %7s %9s %10s %10s %10s %6s  daemon counters\n", "rate_hz", "watchers",
         "cpu_%", "cpu_med_%", "ref_%", "wakes", "us", "rss_MiB", "p50_ms", "p99_ms", "received", "lost");
