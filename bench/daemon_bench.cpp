@@ -3,10 +3,11 @@
 // sample's timestamp ("mono", when its newest device sample was measured) to its receipt here (p50, p99), and
 // samples lost (seq gaps and "dropped" fields). Beside each case it measures, over the same seconds, a
 // reference: a thread that wakes on a timerfd as often as the daemon's interrupts come and sends their
-// samples' worth of lines to one reader per wake, the least any daemon can spend on this machine at that
-// moment. Asserts nothing.
-// Usage: daemon_bench [SECONDS per case, default 10]
+// samples' worth of lines to as many readers as the daemon has watchers, one send each per wake: the least
+// any daemon serving one stream socket per watcher can spend on this machine at that moment. Asserts nothing.
+// Usage: daemon_bench [SECONDS per case, default 10] [RATE_HZ WATCHERS: that case alone]
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -25,6 +26,7 @@
 #include <nlohmann/json.hpp>
 #include <poll.h>
 #include <spawn.h>
+#include <sys/epoll.h>
 #include <sys/socket.h>
 #include <sys/syscall.h>
 #include <sys/timerfd.h>
@@ -100,26 +102,42 @@ void proc_figures(pid_t pid, double& cpu_s, long& rss_kib)
     }
 }
 
-// The reference: a ticker thread (a timerfd ticking as often as the daemon's interrupts come, one send
-// of as many 160-byte lines as the daemon has samples per interrupt) and a reader thread that discards
-// what it receives. Only the ticker's CPU is the figure.
+// The reference: a ticker thread (a timerfd ticking as often as the daemon's interrupts come, and on each
+// tick one send of as many 160-byte lines as the daemon has samples per interrupt to each of as many
+// readers as the daemon has watchers) and a reader thread that discards what it receives. Only the ticker's
+// CPU is the figure.
 class Reference {
 public:
-    Reference(double wakes_hz, size_t lines_per_wake)
+    Reference(double wakes_hz, size_t lines_per_wake, size_t readers)
+        : pairs_(readers)
     {
-        ::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, pair_);
+        epoll_ = ::epoll_create1(EPOLL_CLOEXEC);
+        for (auto& p : pairs_) {
+            ::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, p.data());
+            epoll_event ev {};
+            ev.events = EPOLLIN;
+            ev.data.fd = p[1];
+            ::epoll_ctl(epoll_, EPOLL_CTL_ADD, p[1], &ev);
+        }
         reader_ = std::thread([this] {
             char buf[4096];
-            while (::read(pair_[1], buf, sizeof buf) > 0) {
+            epoll_event evs[64];
+            while (!stop_) {
+                const int n = ::epoll_wait(epoll_, evs, 64, 100);
+                for (int i = 0; i < n; ++i)
+                    (void)::read(evs[i].data.fd, buf, sizeof buf);
             }
         });
         ticker_ = std::thread([this, wakes_hz, lines_per_wake] {
             tid_ = static_cast<pid_t>(::syscall(SYS_gettid));
             const int tfd = ::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC);
             const auto period = static_cast<long>(1e9 / wakes_hz);
+            acceld::MonotonicClock clock;
+            const int64_t first = clock.now_ns() + period;
             itimerspec spec { { period / 1'000'000'000L, period % 1'000'000'000L },
-                { period / 1'000'000'000L, period % 1'000'000'000L } };
-            ::timerfd_settime(tfd, 0, &spec, nullptr);
+                { first / 1'000'000'000L, first % 1'000'000'000L } };
+            ::timerfd_settime(tfd, TFD_TIMER_ABSTIME, &spec, nullptr);
+            uint64_t tick = 0;
             std::string line;
             for (size_t i = 0; i < lines_per_wake; ++i)
                 line += std::string(159, 'x') + '\n';
@@ -127,7 +145,12 @@ public:
                 uint64_t ticks = 0;
                 if (::read(tfd, &ticks, sizeof ticks) != sizeof ticks)
                     break;
-                (void)::send(pair_[0], line.data(), line.size(), MSG_NOSIGNAL);
+                tick += ticks;
+                const int64_t late = clock.now_ns() - (first + static_cast<int64_t>(tick - 1) * period);
+                if (measuring_ && late > max_late_ns_)
+                    max_late_ns_ = late;
+                for (const auto& p : pairs_)
+                    (void)::send(p[0], line.data(), line.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
             }
             ::close(tfd);
         });
@@ -138,11 +161,16 @@ public:
     {
         stop_ = true;
         ticker_.join();
-        ::shutdown(pair_[0], SHUT_RDWR);
         reader_.join();
-        ::close(pair_[0]);
-        ::close(pair_[1]);
+        for (auto& p : pairs_) {
+            ::close(p[0]);
+            ::close(p[1]);
+        }
+        ::close(epoll_);
     }
+    // From now on the longest a tick waited past its expiry counts (the start-up is left out).
+    void start_measuring() { measuring_ = true; }
+    double max_late_ms() const { return static_cast<double>(max_late_ns_) / 1e6; }
     double cpu_seconds() const
     {
         std::ifstream in("/proc/self/task/" + std::to_string(tid_) + "/schedstat");
@@ -152,9 +180,12 @@ public:
     }
 
 private:
-    int pair_[2] = { -1, -1 };
+    std::vector<std::array<int, 2>> pairs_;
+    int epoll_ = -1;
     std::atomic<bool> stop_ { false };
     std::atomic<pid_t> tid_ { 0 };
+    std::atomic<bool> measuring_ { false };
+    std::atomic<int64_t> max_late_ns_ { 0 };
     std::thread reader_, ticker_;
 };
 
@@ -162,6 +193,7 @@ struct Result {
     double cpu_percent = 0;
     double cpu_median_percent = 0; // of the one-second windows
     double reference_percent = 0;
+    double reference_late_ms = 0; // the longest a reference tick came after its timer expired
     double wakeups_per_sample = 0; // times a daemon thread was put on a CPU, per output sample
     double cpu_us_per_sample = 0;
     long rss_kib = 0;
@@ -204,7 +236,8 @@ Result run_case(int rate_hz, int watchers, double seconds)
         wakes_hz = st["sensor"].value("native_hz", 0.0) / st["sensor"]["watermark"].get<int>();
     if (!(wakes_hz > 0) || wakes_hz > rate_hz)
         wakes_hz = rate_hz;
-    Reference reference(wakes_hz, static_cast<size_t>(std::max(1.0, std::round(rate_hz / wakes_hz))));
+    Reference reference(wakes_hz, static_cast<size_t>(std::max(1.0, std::round(rate_hz / wakes_hz))),
+        static_cast<size_t>(watchers));
     std::vector<double> latency_ms;
     std::vector<double> window_percent;
     double t0 = 0, t1 = 0, ref0 = 0, slices0 = 0;
@@ -240,6 +273,7 @@ Result run_case(int rate_hz, int watchers, double seconds)
             counting = true;
             proc_figures(pid, t0, rss);
             ref0 = reference.cpu_seconds();
+            reference.start_measuring();
             slices0 = acceld::process_sched_figures(pid).timeslices;
             for (auto& w : ws) {
                 w.received = 0;
@@ -288,6 +322,7 @@ Result run_case(int rate_hz, int watchers, double seconds)
     Result r;
     r.cpu_percent = 100.0 * (t1 - t0) / elapsed;
     r.reference_percent = 100.0 * (ref1 - ref0) / elapsed;
+    r.reference_late_ms = reference.max_late_ms();
     const double samples = elapsed * rate_hz;
     r.wakeups_per_sample = (slices1 - slices0) / samples;
     r.cpu_us_per_sample = (t1 - t0) * 1e6 / samples;
@@ -330,18 +365,23 @@ int main(int argc, char** argv)
         int rate;
         int watchers;
     };
-    const Case cases[] = { { 40, 1 }, { 40, 64 }, { 3200, 16 } };
+    std::vector<Case> cases = { { 40, 1 }, { 40, 64 }, { 3200, 16 } };
+    if (argc > 3)
+        cases = { { std::atoi(argv[2]), std::atoi(argv[3]) } };
     std::printf("acceld --simulate, %.0f s per case, %ld cores\n", seconds, sysconf(_SC_NPROCESSORS_ONLN));
     std::printf("cpu_%%: the daemon's CPU over the whole case; cpu_med_%%: median of its one-second windows;\n"
-                "ref_%%: the reference thread (a timerfd wake-up and one send per interrupt of the daemon) over the\n"
-                "same time;\n"
+                "ref_%%: the reference thread (a timerfd wake-up per interrupt of the daemon and one send to each of as\n"
+                "many readers as it has watchers) over the same time; ref_late_ms: the longest one of its ticks\n"
+                "came after its timer expired (a FIFO of 32 entries holds 10 ms at 3200 Hz);\n"
                 "wakes and us: the daemon's wake-ups (times its threads were put on a CPU) and CPU per output sample\n");
-    std::printf("%7s %8s %9s %9s %9s %6s %7s %9s %10s %10s %10s %6s  daemon counters\n", "rate_hz", "watchers",
-        "cpu_%", "cpu_med_%", "ref_%", "wakes", "us", "rss_MiB", "p50_ms", "p99_ms", "received", "lost");
+    std::printf("%7s %8s %9s %9s %9s %11s %6s %7s %9s %10s %10s %10s %6s  daemon counters\n", "rate_hz",
+        "watchers", "cpu_%", "cpu_med_%", "ref_%", "ref_late_ms", "wakes", "us", "rss_MiB", "p50_ms", "p99_ms",
+        "received", "lost");
     for (const auto& c : cases) {
         const Result r = run_case(c.rate, c.watchers, seconds);
-        std::printf("%7d %8d %9.3f %9.3f %9.3f %6.2f %7.1f %9.2f %10.2f %10.2f %10llu %6llu  %s\n", c.rate,
-            c.watchers, r.cpu_percent, r.cpu_median_percent, r.reference_percent, r.wakeups_per_sample,
+        std::printf("%7d %8d %9.3f %9.3f %9.3f %11.2f %6.2f %7.1f %9.2f %10.2f %10.2f %10llu %6llu  %s\n",
+            c.rate, c.watchers, r.cpu_percent, r.cpu_median_percent, r.reference_percent, r.reference_late_ms,
+            r.wakeups_per_sample,
             r.cpu_us_per_sample, static_cast<double>(r.rss_kib) / 1024.0, r.p50_ms, r.p99_ms,
             static_cast<unsigned long long>(r.received), static_cast<unsigned long long>(r.lost),
             r.counters.dump().c_str());
