@@ -7,6 +7,7 @@
 #include <limits>
 #include <mutex>
 
+#include <poll.h>
 #include <sched.h>
 
 #include "calib/recording.h"
@@ -203,6 +204,14 @@ int SensorRuntime::fd() const
 int SensorRuntime::timeout_ms() const
 {
     return impl_->sampler->timeout_ms();
+}
+
+bool SensorRuntime::due() const
+{
+    if (timeout_ms() == 0)
+        return true;
+    pollfd p { fd(), POLLIN, 0 };
+    return ::poll(&p, 1, 0) > 0;
 }
 
 bool SensorRuntime::service()

@@ -58,6 +58,8 @@ public:
     int fd() const;
     // Milliseconds until the sampler's next timed duty (re-probe, verify, missed-edge poll); 0: due now.
     int timeout_ms() const;
+    // True when service() has something to do now: an event waits on fd() or a timed duty is due.
+    bool due() const;
     // One round of the sampler without blocking; true when it put new samples in the ring.
     bool service();
 

@@ -41,6 +41,9 @@ using driver::UniqueFd;
 using json = nlohmann::json;
 
 constexpr double kPi = 3.14159265358979323846;
+// How long a fan-out to the watchers runs before the sensor is checked between two of them: a fifth of
+// the FIFO's room beyond the watermark at 3200 Hz (16 samples, 5 ms).
+constexpr int64_t kFanoutSliceNs = 1'000'000;
 
 int64_t realtime_ns()
 {
@@ -308,7 +311,9 @@ struct Server::Impl {
         sd_notify(0, "READY=1");
         epoll_event events[64];
         while (!stopping) {
-            const int n = ::epoll_wait(epoll.get(), events, 64, sensor.timeout_ms());
+            // Samples taken during the last fan-out (see publish) go out without waiting.
+            const bool backlog = cursor < sensor.ring().next_position();
+            const int n = ::epoll_wait(epoll.get(), events, 64, backlog ? 0 : sensor.timeout_ms());
             if (n < 0) {
                 if (errno == EINTR)
                     continue;
@@ -319,7 +324,9 @@ struct Server::Impl {
             // timer is a descriptor, so a wait that timed out ended for the sensor's timed duty.
             const bool sensor_event
                 = std::any_of(events, events + n, [&](const epoll_event& e) { return e.data.fd == sensor.fd(); });
-            if ((sensor_event || n == 0 || sensor.timeout_ms() == 0) && sensor.service())
+            if (sensor_event || n == 0 || sensor.timeout_ms() == 0)
+                sensor.service();
+            if (cursor < sensor.ring().next_position())
                 publish();
             for (int i = 0; i < n; ++i) {
                 if (events[i].data.fd != sensor.fd())
@@ -747,9 +754,18 @@ struct Server::Impl {
         }
         if (!any)
             return;
+        // A fan-out that runs long (many watchers, a high rate, a send that stalls on a busy machine) does
+        // not hold the FIFO back: once a slice has passed, an interrupt that came meanwhile is taken between
+        // two clients, and its samples go out on the loop's next round.
+        int64_t slice_start = monotonic_ns();
         for (auto& [fd, c] : clients) {
             if (!c->dead && c->pending() > 0 && !c->epollout)
                 flush(*c);
+            if (const int64_t now = monotonic_ns(); now - slice_start > kFanoutSliceNs) {
+                slice_start = now;
+                if (sensor.due())
+                    sensor.service();
+            }
         }
     }
 

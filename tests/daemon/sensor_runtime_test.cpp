@@ -50,6 +50,31 @@ TEST(SensorRuntime, ServicedFromAnEventLoopItStreamsWithOneWakeUpPerSample)
     EXPECT_LE(wakes, static_cast<int>(samples) + 12) << "the loop woke without work";
 }
 
+// due() is what the event loop asks between two clients of a long fan-out: true once an interrupt waits,
+// false again once service() has taken it. At 10 Hz, so that the next interrupt is 100 ms away.
+TEST(SensorRuntime, DueWhenAnInterruptWaitsAndNotOnceServiced)
+{
+    auto runtime = simulated_runtime(0, 10);
+    ASSERT_TRUE(runtime);
+    MonotonicClock clock;
+    const int64_t end = clock.now_ns() + 3 * kNsPerSecond;
+    int checked = 0;
+    while (clock.now_ns() < end && checked < 5) {
+        pollfd p { runtime->fd(), POLLIN, 0 };
+        const int n = ::poll(&p, 1, runtime->timeout_ms());
+        if (n == 1 && runtime->state() == "streaming") {
+            EXPECT_TRUE(runtime->due());
+            if (runtime->service()) {
+                EXPECT_FALSE(runtime->due()) << "due right after the interrupt was taken";
+                ++checked;
+            }
+        } else {
+            runtime->service(); // start-up, or the timed duty the timeout was for
+        }
+    }
+    EXPECT_EQ(checked, 5) << "fewer interrupts with samples than expected in three seconds";
+}
+
 // The FIFO's 32 entries less the watermark, at the native rate the rate plan picks.
 TEST(SensorRuntime, FifoSlackFollowsTheRatePlan)
 {
