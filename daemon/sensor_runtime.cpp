@@ -21,11 +21,6 @@
 
 namespace acceld::daemon {
 
-double fifo_slack_seconds(const driver::RatePlan& plan)
-{
-    return static_cast<double>(static_cast<int>(driver::adxl345::kFifoDepth) - plan.watermark) / plan.native_hz;
-}
-
 namespace {
 
 // /dev/i2c-N opened on first use and re-opened after it vanished, so that a bus missing at start
@@ -174,7 +169,7 @@ void SensorRuntime::use_realtime_priority()
     const driver::RatePlan& plan = impl_->sampler->plan();
     if (plan.native_hz <= 0)
         return; // an invalid rate: the sampler never streams
-    const double slack_s = fifo_slack_seconds(plan);
+    const double slack_s = plan.fifo_slack_s;
     char slack[32];
     std::snprintf(slack, sizeof slack, "%.0f ms", slack_s * 1e3);
     if (slack_s >= kRealtimeBelowSlackS) {
@@ -341,7 +336,7 @@ nlohmann::json SensorRuntime::status_json() const
         { "rate_code", st.plan.rate_code },
         { "averaging", st.plan.averaging },
         { "watermark", st.plan.watermark },
-        { "fifo_slack_ms", st.plan.native_hz > 0 ? std::round(fifo_slack_seconds(st.plan) * 1e4) / 10 : 0.0 },
+        { "fifo_slack_ms", st.plan.native_hz > 0 ? std::round(st.plan.fifo_slack_s * 1e4) / 10 : 0.0 },
         { "scheduling", impl_->scheduling },
         { "range_g", st.range_g },
         { "full_resolution", st.full_resolution },

@@ -21,10 +21,9 @@
 
 namespace acceld::daemon {
 
-// Below this much FIFO room beyond the watermark the event loop asks for realtime scheduling.
+// Below this much FIFO room beyond the watermark (driver::RatePlan::fifo_slack_s) the event loop asks
+// for realtime scheduling.
 inline constexpr double kRealtimeBelowSlackS = 0.1;
-// How long the FIFO can go unserviced after a Watermark interrupt before it overflows.
-double fifo_slack_seconds(const driver::RatePlan& plan);
 
 struct RunMode {
     std::string simulate; // scenario name; empty: the real device
@@ -49,9 +48,9 @@ public:
     SensorRuntime& operator=(const SensorRuntime&) = delete;
 
     // Puts the calling thread (the event loop) at SCHED_FIFO sensor.realtime_priority when the FIFO's
-    // room beyond the watermark is shorter than kRealtimeBelowSlackS (from 400 Hz output up), so that a
-    // busy system delays no FIFO service; threads it starts afterwards (the calibration fit) get normal
-    // scheduling. Without the privilege it logs why and keeps normal scheduling.
+    // room beyond the watermark is shorter than kRealtimeBelowSlackS (every output rate above 200 Hz),
+    // so that a busy system delays no FIFO service; threads it starts afterwards (the calibration fit)
+    // get normal scheduling. Without the privilege it logs why and keeps normal scheduling.
     void use_realtime_priority();
 
     // Readable when the sampler has an event to take (an interrupt, a wake-up).

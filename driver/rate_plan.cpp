@@ -47,6 +47,8 @@ Result<RatePlan> plan_rate(int output_hz)
     const int per_service = std::max(1, static_cast<int>(std::ceil(output_hz / kMaxServiceHz)));
     plan.watermark = std::clamp(block * per_service, 1, static_cast<int>(adxl345::kFifoDepth / 2));
     plan.service_hz = plan.native_hz / plan.watermark;
+    plan.fifo_slack_s
+        = static_cast<double>(static_cast<int>(adxl345::kFifoDepth) - plan.watermark) / plan.native_hz;
     return plan;
 }
 

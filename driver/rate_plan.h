@@ -18,6 +18,9 @@ struct RatePlan {
     bool integer_ratio = true;
     int watermark = 1; // FIFO_CTL samples: a Watermark interrupt after this many entries
     double service_hz = 0; // how often the FIFO is serviced (interrupts or timer polls)
+    // How long the FIFO can go unserviced after a Watermark interrupt before it overflows: its 32
+    // entries less the watermark, at the native rate.
+    double fifo_slack_s = 0;
 };
 
 inline constexpr int kMinOutputHz = 1;

@@ -75,17 +75,11 @@ TEST(SensorRuntime, DueWhenAnInterruptWaitsAndNotOnceServiced)
     EXPECT_EQ(checked, 5) << "fewer interrupts with samples than expected in three seconds";
 }
 
-// The FIFO's 32 entries less the watermark, at the native rate the rate plan picks.
-TEST(SensorRuntime, FifoSlackFollowsTheRatePlan)
+// Every output rate above 200 Hz leaves the FIFO less room than the realtime threshold.
+TEST(SensorRuntime, AboveTwoHundredHertzTheFifoRoomCallsForRealtime)
 {
-    auto slack_ms = [](int hz) { return fifo_slack_seconds(driver::plan_rate(hz).value()) * 1e3; };
-    EXPECT_DOUBLE_EQ(slack_ms(40), 135); // 200 Hz, watermark 5
-    EXPECT_DOUBLE_EQ(slack_ms(100), 310); // 100 Hz, watermark 1
-    EXPECT_DOUBLE_EQ(slack_ms(200), 150); // watermark 2
-    EXPECT_DOUBLE_EQ(slack_ms(400), 70); // watermark 4
-    EXPECT_DOUBLE_EQ(slack_ms(3200), 5); // watermark 16
     for (int hz = 201; hz <= 3200; ++hz)
-        EXPECT_LT(slack_ms(hz), kRealtimeBelowSlackS * 1e3) << hz << " Hz";
+        EXPECT_LT(driver::plan_rate(hz).value().fifo_slack_s, kRealtimeBelowSlackS) << hz << " Hz";
 }
 
 // At 40 Hz the FIFO holds 135 ms beyond the watermark: the loop keeps normal scheduling.

@@ -73,6 +73,17 @@ TEST(RatePlanTest, WatermarkHoldsWholeOutputSamplesAtMostAHundredTimesASecond)
     EXPECT_EQ(thirty->watermark, 3);
 }
 
+// The FIFO's 32 entries less the watermark, at the native rate the plan picks.
+TEST(RatePlanTest, FifoSlackIsTheRoomBeyondTheWatermark)
+{
+    auto slack_ms = [](int hz) { return plan_rate(hz).value().fifo_slack_s * 1e3; };
+    EXPECT_DOUBLE_EQ(slack_ms(40), 135); // 200 Hz, watermark 5
+    EXPECT_DOUBLE_EQ(slack_ms(100), 310); // 100 Hz, watermark 1
+    EXPECT_DOUBLE_EQ(slack_ms(200), 150); // watermark 2
+    EXPECT_DOUBLE_EQ(slack_ms(400), 70); // watermark 4
+    EXPECT_DOUBLE_EQ(slack_ms(3200), 5); // watermark 16
+}
+
 TEST(RatePlanTest, RatesOutsideTheRangeAreRejected)
 {
     for (int hz : { 0, -5, 3201 }) {
