@@ -8,6 +8,7 @@
 // Usage: daemon_bench [SECONDS per case, default 10] [RATE_HZ WATCHERS: that case alone]
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -17,7 +18,6 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <atomic>
 #include <string>
 #include <thread>
 #include <vector>
@@ -369,21 +369,21 @@ int main(int argc, char** argv)
     if (argc > 3)
         cases = { { std::atoi(argv[2]), std::atoi(argv[3]) } };
     std::printf("acceld --simulate, %.0f s per case, %ld cores\n", seconds, sysconf(_SC_NPROCESSORS_ONLN));
-    std::printf("cpu_%%: the daemon's CPU over the whole case; cpu_med_%%: median of its one-second windows;\n"
-                "ref_%%: the reference thread (a timerfd wake-up per interrupt of the daemon and one send to each of as\n"
-                "many readers as it has watchers) over the same time; ref_late_ms: the longest one of its ticks\n"
-                "came after its timer expired (a FIFO of 32 entries holds 10 ms at 3200 Hz);\n"
-                "wakes and us: the daemon's wake-ups (times its threads were put on a CPU) and CPU per output sample\n");
+    std::printf(
+        "cpu_%%: the daemon's CPU over the whole case; cpu_med_%%: median of its one-second windows;\n"
+        "ref_%%: the reference thread (a timerfd wake-up per interrupt of the daemon, one send to each\n"
+        "of as many readers as it has watchers) over the same time; ref_late_ms: the longest one of\n"
+        "its ticks came after its timer expired (a FIFO of 32 entries holds 10 ms at 3200 Hz);\n"
+        "wakes and us: the daemon's wake-ups (times its threads were put on a CPU), CPU per sample\n");
     std::printf("%7s %8s %9s %9s %9s %11s %6s %7s %9s %10s %10s %10s %6s  daemon counters\n", "rate_hz",
-        "watchers", "cpu_%", "cpu_med_%", "ref_%", "ref_late_ms", "wakes", "us", "rss_MiB", "p50_ms", "p99_ms",
-        "received", "lost");
+        "watchers", "cpu_%", "cpu_med_%", "ref_%", "ref_late_ms", "wakes", "us", "rss_MiB", "p50_ms",
+        "p99_ms", "received", "lost");
     for (const auto& c : cases) {
         const Result r = run_case(c.rate, c.watchers, seconds);
         std::printf("%7d %8d %9.3f %9.3f %9.3f %11.2f %6.2f %7.1f %9.2f %10.2f %10.2f %10llu %6llu  %s\n",
             c.rate, c.watchers, r.cpu_percent, r.cpu_median_percent, r.reference_percent, r.reference_late_ms,
-            r.wakeups_per_sample,
-            r.cpu_us_per_sample, static_cast<double>(r.rss_kib) / 1024.0, r.p50_ms, r.p99_ms,
-            static_cast<unsigned long long>(r.received), static_cast<unsigned long long>(r.lost),
+            r.wakeups_per_sample, r.cpu_us_per_sample, static_cast<double>(r.rss_kib) / 1024.0, r.p50_ms,
+            r.p99_ms, static_cast<unsigned long long>(r.received), static_cast<unsigned long long>(r.lost),
             r.counters.dump().c_str());
         std::fflush(stdout);
     }
