@@ -298,4 +298,36 @@ bool CalibrationSession::feed(const driver::Sample& sample, std::vector<SessionP
     return false;
 }
 
+calib::Recording session_recording(const std::vector<CapturedPose>& poses, int rate_hz)
+{
+    calib::Recording rec;
+    rec.source = "calibration session";
+    rec.units = calib::Units::counts;
+    const double period = 1.0 / std::max(1, rate_hz);
+    for (const auto& pose : poses) {
+        for (const auto& h : pose.counts) {
+            rec.t.push_back(static_cast<double>(rec.h.size()) * period);
+            rec.h.push_back(h);
+        }
+    }
+    return rec;
+}
+
+calib::CalibrationOptions session_fit_options(calib::Method method, uint64_t seed, double capture_s,
+    double lsb_per_g, int full_scale_counts, size_t poses)
+{
+    calib::CalibrationOptions opts;
+    opts.method = method;
+    opts.seed = seed;
+    opts.nominal_per_g = lsb_per_g;
+    opts.raw_offset = Eigen::Vector3d::Zero();
+    opts.detection.window_s = std::min(1.0, capture_s / 3);
+    opts.detection.min_interval_s = capture_s / 2;
+    // The sampler's own test (driver::Sampler::add_device_sample): a count at either end of the range.
+    opts.detection.saturation_low = -full_scale_counts;
+    opts.detection.saturation_high = full_scale_counts - 1;
+    opts.min_poses = std::min(opts.min_poses, poses);
+    return opts;
+}
+
 } // namespace acceld::daemon

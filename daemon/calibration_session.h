@@ -11,6 +11,8 @@
 
 #include <Eigen/Core>
 
+#include "calib/calibrator.h"
+#include "calib/recording.h"
 #include "driver/sample.h"
 
 namespace acceld::daemon {
@@ -100,6 +102,17 @@ private:
     int last_reported_percent_ = -1;
     bool complete_ = false;
 };
+
+// What a session's fit runs on: the captures one after another, in counts, on a timeline at the
+// output rate.
+calib::Recording session_recording(const std::vector<CapturedPose>& poses, int rate_hz);
+
+// The engine's options for that fit. Detection windows fit the captures, and the device's own clip
+// levels (full_scale_counts) mark saturated samples: the engine's guess from the data, a pile-up at an
+// axis' extreme, takes averaged counts of a quantised device (sparse fractional values beside
+// repeated whole ones) for a clip, and the excluded samples would cut a pose's still run apart.
+calib::CalibrationOptions session_fit_options(calib::Method method, uint64_t seed, double capture_s,
+    double lsb_per_g, int full_scale_counts, size_t poses);
 
 // Angle between two directions, in degrees.
 double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b);

@@ -32,6 +32,7 @@
 #include "daemon/calibration_session.h"
 #include "daemon/log.h"
 #include "daemon/protocol.h"
+#include "driver/adxl345.h"
 #include "driver/unique_fd.h"
 
 namespace acceld::daemon {
@@ -913,25 +914,11 @@ struct Server::Impl {
             send_control(
                 *owner, progress_line("fitting", "Fitting the calibration (" + session_method + ")."));
         // The worker gets a copy of everything it needs; the loop goes on serving.
-        calib::Recording rec;
-        rec.source = "calibration session";
-        rec.units = calib::Units::counts;
-        const double period = 1.0 / std::max(1, config.sensor.rate_hz);
-        for (const auto& pose : session->poses()) {
-            for (const auto& h : pose.counts) {
-                rec.t.push_back(static_cast<double>(rec.h.size()) * period);
-                rec.h.push_back(h);
-            }
-        }
-        calib::CalibrationOptions opts;
-        opts.method = *calib::parse_method(session_method);
-        opts.seed = config.calibration.seed;
-        opts.nominal_per_g = lsb_per_g;
-        opts.raw_offset = Eigen::Vector3d::Zero();
-        const double capture = config.calibration.capture_s;
-        opts.detection.window_s = std::min(1.0, capture / 3);
-        opts.detection.min_interval_s = capture / 2;
-        opts.min_poses = std::min<size_t>(opts.min_poses, session->poses().size());
+        calib::Recording rec = session_recording(session->poses(), config.sensor.rate_hz);
+        const SensorIdentity id = sensor.identity();
+        const calib::CalibrationOptions opts = session_fit_options(*calib::parse_method(session_method),
+            config.calibration.seed, config.calibration.capture_s, lsb_per_g,
+            driver::full_scale_counts(id.range_g, id.full_resolution), session->poses().size());
         fit_thread = std::thread([this, rec = std::move(rec), opts]() {
             auto result = calib::calibrate(rec, opts);
             {

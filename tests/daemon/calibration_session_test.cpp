@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include "calib/static_detector.h"
 #include "daemon/calibration_session.h"
 
 namespace acceld::daemon {
@@ -171,6 +172,53 @@ TEST(CalibrationSession, HoldOffIgnoresStillnessWhileTheDeviceTurns)
     EXPECT_EQ(s.poses().size(), 0u);
     f.hold(Eigen::Vector3d::UnitZ(), 2.0);
     EXPECT_EQ(s.poses().size(), 1u);
+}
+
+// The session's fit knows the device's clip levels. Averaged counts of a quantised device mix
+// fractional values with repeated whole ones; here the +x pose's x reads 257 (whole) every fourth
+// sample, above fractions that thin out towards 256.8. The engine's guess from the data takes that for
+// a clip at 257 and the excluded samples cut the pose's still run into pieces too short to count.
+TEST(CalibrationSession, TheSessionFitKeepsAPoseOfAveragedQuantisedCounts)
+{
+    const std::vector<Eigen::Vector3d> poses_counts = { { 256, 0, 0 }, { -256, 0, 0 }, { 0, 256, 0 },
+        { 0, -256, 0 }, { 0, 0, 256 }, { 0, 0, -256 }, { 181, 181, 0 }, { -181, 0, 181 }, { 0, 181, -181 },
+        { 181, -181, 0 }, { 181, 0, -181 }, { 0, -181, -181 } };
+    std::mt19937_64 rng(7);
+    std::normal_distribution<double> normal;
+    std::vector<CapturedPose> poses;
+    for (const Eigen::Vector3d& c : poses_counts) {
+        CapturedPose p;
+        for (int i = 0; i < 100; ++i) { // 2.5 s at 40 Hz
+            Eigen::Vector3d h;
+            for (int k = 0; k < 3; ++k)
+                h[k] = c[k] + 0.4 * normal(rng);
+            if (c.x() == 256) {
+                // Fifths below 257, fewer towards the top; 257 itself every fourth sample.
+                h.x()
+                    = i % 4 == 0 ? 257.0 : std::min(256.8, std::round((255.9 + 0.25 * normal(rng)) * 5) / 5);
+            }
+            p.counts.push_back(h);
+        }
+        poses.push_back(std::move(p));
+    }
+    const calib::Recording rec = session_recording(poses, 40);
+    ASSERT_EQ(rec.size(), 1200u);
+    const calib::CalibrationOptions opts
+        = session_fit_options(calib::Method::automatic, 1, 2.5, 256, 512, poses.size());
+
+    // The data does provoke the guess: with the same windows but no clip levels, the pose is lost.
+    calib::StaticDetectionOptions guessing = opts.detection;
+    guessing.saturation_low.reset();
+    guessing.saturation_high.reset();
+    auto guessed = calib::detect_static_intervals(rec, guessing);
+    ASSERT_TRUE(guessed.ok()) << guessed.error().message();
+    EXPECT_EQ(guessed->saturated, 25u);
+    EXPECT_EQ(guessed->intervals.size(), 11u);
+
+    auto result = calib::calibrate(rec, opts);
+    ASSERT_TRUE(result.ok()) << result.error().message();
+    EXPECT_EQ(result->saturated, 0u);
+    EXPECT_EQ(result->poses, 12u);
 }
 
 } // namespace
