@@ -4,6 +4,7 @@ set -euo pipefail
 packages=(build-essential cmake pkg-config git
           libgpiod-dev libeigen3-dev libsystemd-dev nlohmann-json3-dev libtomlplusplus-dev libcli11-dev
           libgtest-dev libgmock-dev libbenchmark-dev
+          libmosquitto-dev mosquitto
           systemd socat python3 "$@")
 missing=()
 for p in "${packages[@]}"; do

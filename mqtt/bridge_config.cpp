@@ -1,0 +1,256 @@
+// Reads mqtt.toml with toml++; every problem is an Error naming the key and the line.
+#include "mqtt/bridge_config.h"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <toml++/toml.h>
+#include <unistd.h>
+
+namespace acceld::mqtt {
+namespace {
+
+std::string at(const std::string& origin, const toml::source_region& where)
+{
+    return where.begin.line != 0 ? origin + ":" + std::to_string(where.begin.line) : origin;
+}
+
+Status read_string(const toml::table& t, const char* key, std::string& out, const std::string& origin,
+    std::set<std::string>& used)
+{
+    used.insert(key);
+    const toml::node* n = t.get(key);
+    if (n == nullptr)
+        return {};
+    if (auto v = n->value_exact<std::string>()) {
+        out = *v;
+        return {};
+    }
+    return Error(EINVAL, at(origin, n->source()) + ": " + key + ": expected a string");
+}
+
+Status read_number(const toml::table& t, const char* key, double& out, const std::string& origin,
+    std::set<std::string>& used)
+{
+    used.insert(key);
+    const toml::node* n = t.get(key);
+    if (n == nullptr)
+        return {};
+    if (auto i = n->value_exact<int64_t>()) {
+        out = static_cast<double>(*i);
+        return {};
+    }
+    if (auto d = n->value_exact<double>()) {
+        out = *d;
+        return {};
+    }
+    return Error(EINVAL, at(origin, n->source()) + ": " + key + ": expected a number");
+}
+
+Status read_bool(
+    const toml::table& t, const char* key, bool& out, const std::string& origin, std::set<std::string>& used)
+{
+    used.insert(key);
+    const toml::node* n = t.get(key);
+    if (n == nullptr)
+        return {};
+    if (auto b = n->value_exact<bool>()) {
+        out = *b;
+        return {};
+    }
+    return Error(EINVAL, at(origin, n->source()) + ": " + key + ": expected true or false");
+}
+
+bool readable(const std::string& path)
+{
+    return ::access(path.c_str(), R_OK) == 0;
+}
+
+} // namespace
+
+Result<BrokerAddress> parse_broker_url(const std::string& url)
+{
+    BrokerAddress a;
+    std::string rest;
+    if (url.rfind("mqtt://", 0) == 0) {
+        rest = url.substr(7);
+        a.port = 1883;
+    } else if (url.rfind("mqtts://", 0) == 0) {
+        rest = url.substr(8);
+        a.tls = true;
+        a.port = 8883;
+    } else {
+        return Error(EINVAL, "broker " + url + ": expected mqtt://HOST[:PORT] or mqtts://HOST[:PORT]");
+    }
+    if (!rest.empty() && rest.back() == '/')
+        rest.pop_back();
+    std::string port;
+    if (!rest.empty() && rest.front() == '[') {
+        const size_t close = rest.find(']');
+        if (close == std::string::npos)
+            return Error(EINVAL, "broker " + url + ": unclosed [ in the host");
+        a.host = rest.substr(1, close - 1);
+        if (close + 1 < rest.size()) {
+            if (rest[close + 1] != ':')
+                return Error(EINVAL, "broker " + url + ": expected :PORT after the host");
+            port = rest.substr(close + 2);
+        }
+    } else {
+        const size_t colon = rest.find(':');
+        a.host = rest.substr(0, colon);
+        if (colon != std::string::npos)
+            port = rest.substr(colon + 1);
+    }
+    if (a.host.empty() || a.host.find_first_of("/@?# ") != std::string::npos)
+        return Error(EINVAL, "broker " + url + ": expected a host name or address");
+    if (!port.empty() || url.back() == ':') {
+        if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos)
+            return Error(EINVAL, "broker " + url + ": the port must be a number 1..65535");
+        a.port = std::stoi(port);
+        if (a.port < 1 || a.port > 65535)
+            return Error(EINVAL, "broker " + url + ": the port must be a number 1..65535");
+    }
+    return a;
+}
+
+bool valid_topic_prefix(const std::string& prefix)
+{
+    if (prefix.empty() || prefix.front() == '/' || prefix.back() == '/')
+        return false;
+    return prefix.find_first_of(std::string("+#\0", 3)) == std::string::npos;
+}
+
+Status load_bridge_config(const std::string& path, bool required, BridgeConfig& c)
+{
+    std::ifstream in(path);
+    if (!in) {
+        if (!required && errno == ENOENT)
+            return {};
+        return Error::from_errno(errno, "reading " + path);
+    }
+    std::stringstream ss;
+    ss << in.rdbuf();
+    toml::table root;
+    try {
+        root = toml::parse(ss.str(), path);
+    } catch (const toml::parse_error& e) {
+        return Error(EINVAL, at(path, e.source()) + ": " + std::string(e.description()));
+    }
+    std::set<std::string> used;
+    Status s;
+    double keepalive = c.broker.keepalive_s;
+    double qos = c.qos;
+    double queue = c.queue_limit;
+    for (Status st : {
+             read_string(root, "socket", c.socket, path, used),
+             read_string(root, "broker", c.broker.url, path, used),
+             read_string(root, "client_id", c.client_id, path, used),
+             read_string(root, "prefix", c.prefix, path, used),
+             read_number(root, "rate_hz", c.rate_hz, path, used),
+             read_number(root, "qos", qos, path, used),
+             read_string(root, "ca_file", c.broker.tls.ca_file, path, used),
+             read_string(root, "cert_file", c.broker.tls.cert_file, path, used),
+             read_string(root, "key_file", c.broker.tls.key_file, path, used),
+             read_string(root, "username", c.broker.username, path, used),
+             read_string(root, "password_file", c.broker.password_file, path, used),
+             read_bool(root, "homeassistant", c.homeassistant, path, used),
+             read_string(root, "discovery_prefix", c.discovery_prefix, path, used),
+             read_number(root, "keepalive_s", keepalive, path, used),
+             read_number(root, "queue_limit", queue, path, used),
+             read_number(root, "status_interval_s", c.status_interval_s, path, used),
+             read_number(root, "reconnect_min_s", c.reconnect_min_s, path, used),
+             read_number(root, "reconnect_max_s", c.reconnect_max_s, path, used),
+             read_string(root, "log_level", c.log_level, path, used),
+         }) {
+        if (!st)
+            return st;
+    }
+    for (const auto& [k, v] : root) {
+        if (!used.count(std::string(k.str())))
+            return Error(EINVAL, at(path, k.source()) + ": " + std::string(k.str()) + ": unknown key");
+    }
+    for (auto [name, value, out] : { std::tuple { "keepalive_s", keepalive, &c.broker.keepalive_s },
+             std::tuple { "qos", qos, &c.qos }, std::tuple { "queue_limit", queue, &c.queue_limit } }) {
+        if (value != std::floor(value) || std::abs(value) > 1e9)
+            return Error(EINVAL, path + ": " + name + ": expected an integer");
+        *out = static_cast<int>(value);
+    }
+    return {};
+}
+
+Status finish_broker_settings(BrokerSettings& b)
+{
+    auto address = parse_broker_url(b.url);
+    if (!address)
+        return address.error();
+    b.address = *address;
+    if (b.keepalive_s < 2 || b.keepalive_s > 65535)
+        return Error(EINVAL, "keepalive_s: " + std::to_string(b.keepalive_s) + " is outside 2..65535 s");
+    if (b.tls.cert_file.empty() != b.tls.key_file.empty())
+        return Error(EINVAL, "cert_file and key_file: give both or neither");
+    const bool any_tls = !b.tls.ca_file.empty() || !b.tls.cert_file.empty();
+    if (any_tls && !b.address.tls)
+        return Error(
+            EINVAL, "ca_file/cert_file/key_file are set but the broker " + b.url + " is not mqtts://");
+    for (const std::string* f : { &b.tls.ca_file, &b.tls.cert_file, &b.tls.key_file, &b.password_file }) {
+        if (!f->empty() && !readable(*f))
+            return Error::from_errno(errno, "cannot read " + *f);
+    }
+    if (!b.password_file.empty() && b.username.empty())
+        return Error(EINVAL, "password_file is set without a username");
+    return {};
+}
+
+Status finish_bridge_config(BridgeConfig& c)
+{
+    if (auto s = finish_broker_settings(c.broker); !s)
+        return s;
+    if (c.client_id.empty()) {
+        char host[256] = {};
+        if (::gethostname(host, sizeof host - 1) != 0 || host[0] == '\0')
+            return Error(EINVAL, "client_id: not set and the host name is unknown");
+        c.client_id = host;
+    }
+    if (c.client_id.size() > 128 || c.client_id.find_first_of("/+# ") != std::string::npos)
+        return Error(
+            EINVAL, "client_id " + c.client_id + ": at most 128 characters, without / + # or spaces");
+    if (c.prefix.empty())
+        c.prefix = "acceld/" + c.client_id;
+    if (!valid_topic_prefix(c.prefix))
+        return Error(
+            EINVAL, "prefix " + c.prefix + ": a topic without + or # and without a leading or trailing /");
+    if (!valid_topic_prefix(c.discovery_prefix))
+        return Error(EINVAL, "discovery_prefix " + c.discovery_prefix + ": not a valid topic");
+    if (!(c.rate_hz > 0 && c.rate_hz <= 3200))
+        return Error(EINVAL, "rate_hz: " + std::to_string(c.rate_hz) + " is outside (0, 3200]");
+    if (c.qos != 0 && c.qos != 1)
+        return Error(EINVAL, "qos: " + std::to_string(c.qos) + " must be 0 or 1");
+    if (c.queue_limit < 1 || c.queue_limit > 1000000)
+        return Error(EINVAL, "queue_limit: " + std::to_string(c.queue_limit) + " is outside 1..1000000");
+    if (!(c.status_interval_s >= 1 && c.status_interval_s <= 86400))
+        return Error(EINVAL, "status_interval_s: outside 1..86400 s");
+    if (!(c.reconnect_min_s >= 0.1 && c.reconnect_max_s >= c.reconnect_min_s && c.reconnect_max_s <= 3600))
+        return Error(EINVAL, "reconnect_min_s/reconnect_max_s: need 0.1 <= min <= max <= 3600 s");
+    static const std::set<std::string> levels = { "error", "warning", "notice", "info", "debug" };
+    if (!levels.count(c.log_level))
+        return Error(EINVAL, "log_level " + c.log_level + ": one of error, warning, notice, info, debug");
+    return {};
+}
+
+Result<std::string> read_password_file(const std::string& path)
+{
+    std::ifstream in(path);
+    if (!in)
+        return Error::from_errno(errno, "reading the password file " + path);
+    std::string line;
+    std::getline(in, line);
+    if (!line.empty() && line.back() == '\r')
+        line.pop_back();
+    if (line.empty())
+        return Error(EINVAL, "the password file " + path + " is empty");
+    return line;
+}
+
+} // namespace acceld::mqtt

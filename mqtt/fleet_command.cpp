@@ -1,0 +1,167 @@
+// See fleet_command.h.
+#include "mqtt/fleet_command.h"
+
+#include <csignal>
+#include <cstdio>
+#include <ctime>
+#include <memory>
+
+#include <mosquitto.h>
+#include <poll.h>
+#include <sys/signalfd.h>
+#include <unistd.h>
+
+#include "mqtt/fleet_view.h"
+#include "mqtt/mqtt_client.h"
+
+namespace acceld::mqtt {
+namespace {
+
+constexpr int kExitUnavailable = 69;
+constexpr int kExitNoPerm = 77;
+
+double mono_now()
+{
+    timespec ts {};
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
+} // namespace
+
+int run_fleet(FleetOptions o)
+{
+    auto view = FleetView::create(o.pattern);
+    if (!view) {
+        std::fprintf(stderr, "accelctl fleet: %s\n", view.error().message().c_str());
+        return kExitUsage;
+    }
+    if (auto s = finish_broker_settings(o.broker); !s) {
+        std::fprintf(stderr, "accelctl fleet: %s\n", s.error().message().c_str());
+        return kExitUsage;
+    }
+    int connack = -1;
+    bool lost = false;
+    MqttClient* raw = nullptr;
+    MqttClient::Callbacks cb;
+    cb.on_connect = [&](int code) {
+        connack = code;
+        if (code == 0) {
+            for (const auto& s : view->subscriptions())
+                raw->subscribe(s, 0);
+        }
+    };
+    cb.on_message = [&](const std::string& topic, const std::string& payload, bool) {
+        view->update(topic, payload, mono_now());
+    };
+    // A client id of the library's choosing: several views may watch one fleet.
+    auto client = MqttClient::create("", o.broker, nullptr, std::move(cb));
+    if (!client) {
+        std::fprintf(stderr, "accelctl fleet: %s\n", client.error().message().c_str());
+        return kExitUsage;
+    }
+    raw = client->get();
+    if (auto s = raw->connect(); !s) {
+        std::fprintf(stderr, "accelctl fleet: %s\n", s.error().message().c_str());
+        return kExitUnavailable;
+    }
+
+    sigset_t mask;
+    sigemptyset(&mask);
+    sigaddset(&mask, SIGINT);
+    sigaddset(&mask, SIGTERM);
+    sigprocmask(SIG_BLOCK, &mask, nullptr);
+    const int sfd = ::signalfd(-1, &mask, SFD_CLOEXEC | SFD_NONBLOCK);
+
+    const bool live = !o.json && !o.once;
+    const bool tty = ::isatty(STDOUT_FILENO) == 1;
+    const double start = mono_now();
+    double next_draw = start + (live ? std::min(o.wait_s, 0.5) : o.wait_s);
+    int rc = 0;
+    for (;;) {
+        const double now = mono_now();
+        if (connack > 0) {
+            std::fprintf(stderr, "accelctl fleet: the broker refused the connection: %s\n",
+                MqttClient::describe_connack(connack).c_str());
+            rc = MqttClient::is_permanent_connack(connack) ? kExitNoPerm : kExitUnavailable;
+            break;
+        }
+        if (lost) {
+            std::fprintf(stderr, "accelctl fleet: lost the broker %s\n", o.broker.url.c_str());
+            rc = kExitUnavailable;
+            break;
+        }
+        if (connack < 0 && now - start > o.broker.keepalive_s) {
+            std::fprintf(stderr, "accelctl fleet: no answer from %s\n", o.broker.url.c_str());
+            rc = kExitUnavailable;
+            break;
+        }
+        if (now >= next_draw) {
+            if (o.json) {
+                std::printf("%s\n", view->to_json(now).dump(2).c_str());
+                break;
+            }
+            const std::string t = view->table(now);
+            std::printf("%s%s", tty && live ? "\033[H\033[J" : "", t.c_str());
+            if (live && !tty)
+                std::printf("\n");
+            std::fflush(stdout);
+            if (o.once)
+                break;
+            next_draw = now + o.refresh_s;
+        }
+        const int fd = raw->fd();
+        pollfd p[2] = { { sfd, POLLIN, 0 },
+            { fd, static_cast<short>(POLLIN | (raw->want_write() ? POLLOUT : 0)), 0 } };
+        const int timeout = static_cast<int>(std::max(0.0, std::min(next_draw - now, 1.0)) * 1000) + 1;
+        if (::poll(p, 2, timeout) < 0 && errno != EINTR)
+            break;
+        if (p[0].revents & POLLIN) {
+            rc = 0;
+            break;
+        }
+        if (fd < 0) {
+            lost = true;
+            continue;
+        }
+        int r = MOSQ_ERR_SUCCESS;
+        if (p[1].revents & (POLLIN | POLLHUP | POLLERR))
+            r = raw->loop_read();
+        if (r == MOSQ_ERR_SUCCESS && (p[1].revents & POLLOUT))
+            r = raw->loop_write();
+        if (r == MOSQ_ERR_SUCCESS)
+            r = raw->loop_misc();
+        if (r != MOSQ_ERR_SUCCESS && connack <= 0) {
+            std::fprintf(
+                stderr, "accelctl fleet: %s: %s\n", o.broker.url.c_str(), MqttClient::describe(r).c_str());
+            rc = kExitUnavailable;
+            break;
+        }
+        if (r != MOSQ_ERR_SUCCESS)
+            lost = true;
+    }
+    raw->disconnect();
+    if (sfd >= 0)
+        ::close(sfd);
+    return rc;
+}
+
+void add_fleet_command(CLI::App& app, int& exit_code)
+{
+    auto o = std::make_shared<FleetOptions>();
+    auto* fleet = app.add_subcommand("fleet", "show every board publishing through acceld-mqtt on a broker");
+    fleet->add_option("--broker", o->broker.url, "mqtt://HOST[:PORT] or mqtts://HOST[:PORT]")->required();
+    fleet->add_option("--prefix", o->pattern, "the boards' prefixes, + for any level (default acceld/+)");
+    fleet->add_flag("--json", o->json, "print the boards as JSON once and exit");
+    fleet->add_flag("--once", o->once, "print the table once and exit");
+    fleet->add_option("--wait", o->wait_s, "seconds to gather before printing (default 2)")
+        ->check(CLI::Range(0.0, 3600.0));
+    fleet->add_option("--ca-file", o->broker.tls.ca_file, "CA certificate(s) that verify the broker");
+    fleet->add_option("--cert-file", o->broker.tls.cert_file, "client certificate");
+    fleet->add_option("--key-file", o->broker.tls.key_file, "client certificate's key");
+    fleet->add_option("--username", o->broker.username, "user name at the broker");
+    fleet->add_option("--password-file", o->broker.password_file, "file whose first line is the password");
+    fleet->callback([o, &exit_code] { exit_code = run_fleet(*o); });
+}
+
+} // namespace acceld::mqtt

@@ -1,0 +1,213 @@
+// acceld-mqtt against the real mosquitto, one or two boards at a time: what it publishes, the retained
+// topics, the faults on either side, TLS and passwords, refusals that must not restart in a loop, and
+// the fleet view.
+#include <cmath>
+#include <csignal>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "mqtt/bridge_config.h"
+#include "tests/mqtt/mqtt_fixture.h"
+
+namespace acceld::mqtt::test {
+namespace {
+
+json parse(const Message& m)
+{
+    return json::parse(m.payload, nullptr, false);
+}
+
+void sleep_s(double s)
+{
+    std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<int>(s * 1000)));
+}
+
+#define START_BROKER(broker)                                                                                 \
+    do {                                                                                                     \
+        std::string error_;                                                                                  \
+        ASSERT_TRUE((broker).start(error_)) << error_;                                                       \
+    } while (0)
+#define START_BOARD(board)                                                                                   \
+    do {                                                                                                     \
+        std::string error_;                                                                                  \
+        ASSERT_TRUE((board).start(error_)) << error_;                                                        \
+    } while (0)
+
+TEST(Bridge, PublishesTiltAvailabilityStatusAndDiscovery)
+{
+    TempDir dir("mqtt-broker");
+    Broker broker(dir);
+    START_BROKER(broker);
+    Subscriber sub(broker.port(), { "acceld/#", "homeassistant/#" });
+    ASSERT_TRUE(sub.wait_connected(5000));
+    Board board("b1", broker.url(), { "--rate", "4", "--homeassistant" });
+    START_BOARD(board);
+    ASSERT_TRUE(sub.wait_for("acceld/b1/tilt", 10000)) << board.bridge().log();
+    const double t0 = unix_now();
+    sleep_s(4);
+    const double t1 = unix_now();
+    std::vector<json> tilts;
+    for (const auto& m : sub.on("acceld/b1/tilt")) {
+        if (m.received >= t0 && m.received < t1)
+            tilts.push_back(parse(m));
+    }
+    // 4 Hz for 4 s, from the daemon's 40 Hz: each the mean of 10 samples.
+    EXPECT_NEAR(static_cast<double>(tilts.size()), 16, 2) << board.bridge().log();
+    for (size_t i = 0; i < tilts.size(); ++i) {
+        const json& t = tilts[i];
+        ASSERT_TRUE(t.is_object());
+        for (const char* k : { "pitch", "roll", "g_norm", "time" })
+            EXPECT_TRUE(t[k].is_number()) << k;
+        ASSERT_TRUE(t["g"].is_array());
+        EXPECT_EQ(t["g"].size(), 3u);
+        EXPECT_TRUE(t["calibrated"].is_boolean());
+        EXPECT_NEAR(t["g_norm"].get<double>(), 1.0, 0.05) << "the simulated board lies level";
+        EXPECT_NEAR(t["samples"].get<double>(), 10, 1);
+        EXPECT_NEAR(t["time"].get<double>(), t0, 10);
+        if (i > 0) {
+            EXPECT_GT(t["seq"].get<uint64_t>(), tilts[i - 1]["seq"].get<uint64_t>());
+            EXPECT_NEAR(t["time"].get<double>() - tilts[i - 1]["time"].get<double>(), 0.25, 0.05);
+        }
+    }
+    // A subscriber that comes later gets the retained topics.
+    Subscriber late(broker.port(), { "acceld/#", "homeassistant/#" });
+    ASSERT_TRUE(late.wait_connected(5000));
+    auto avail = late.wait_for("acceld/b1/availability", 3000);
+    ASSERT_TRUE(avail);
+    EXPECT_TRUE(avail->retained);
+    EXPECT_EQ(avail->payload, "online");
+    auto status = late.wait_for("acceld/b1/status", 3000);
+    ASSERT_TRUE(status);
+    EXPECT_TRUE(status->retained);
+    const json s = parse(*status);
+    EXPECT_EQ(s["client_id"], "b1");
+    EXPECT_EQ(s["acceld"], "connected");
+    EXPECT_EQ(s["sensor"]["state"], "streaming");
+    EXPECT_DOUBLE_EQ(s["sensor"]["rate_hz"].get<double>(), 40);
+    EXPECT_EQ(s["publish"]["tilt"], "mean");
+    EXPECT_TRUE(s["counters"]["published"].is_number());
+    for (const char* object :
+        { "sensor/b1/pitch", "sensor/b1/roll", "sensor/b1/g_norm", "binary_sensor/b1/calibrated" }) {
+        auto d = late.wait_for(std::string("homeassistant/") + object + "/config", 3000);
+        ASSERT_TRUE(d) << object;
+        EXPECT_TRUE(d->retained);
+        const json p = parse(*d);
+        EXPECT_EQ(p["state_topic"], "acceld/b1/tilt");
+        EXPECT_EQ(p["availability_topic"], "acceld/b1/availability");
+        EXPECT_EQ(p["device"]["identifiers"][0], "acceld_b1");
+    }
+    // A clean stop says offline itself (a clean disconnect sends no will), and exits 0.
+    board.bridge().signal(SIGTERM);
+    auto rc = board.bridge().wait_exit(5000);
+    ASSERT_TRUE(rc);
+    EXPECT_EQ(*rc, 0) << board.bridge().log();
+    auto off = sub.wait_for(
+        "acceld/b1/availability", 3000, [](const Message& m) { return m.payload == "offline"; });
+    EXPECT_TRUE(off);
+}
+
+TEST(Bridge, BrokerDownAtStartIsWaitedFor)
+{
+    TempDir dir("mqtt-late-broker");
+    Broker broker(dir);
+    Board board("late", broker.url(), { "--rate", "2", "--reconnect-min", "0.2", "--reconnect-max", "1" });
+    START_BOARD(board);
+    sleep_s(2.5);
+    ASSERT_TRUE(board.bridge().running()) << board.bridge().log();
+    EXPECT_NE(board.bridge().log().find("not reachable"), std::string::npos) << board.bridge().log();
+    START_BROKER(broker);
+    Subscriber sub(broker.port(), { "acceld/#" });
+    ASSERT_TRUE(sub.wait_connected(5000));
+    EXPECT_TRUE(sub.wait_for("acceld/late/tilt", 5000)) << board.bridge().log();
+    auto a = sub.wait_for("acceld/late/availability", 3000);
+    ASSERT_TRUE(a);
+    EXPECT_EQ(a->payload, "online");
+}
+
+TEST(Bridge, AcceldRestartIsFollowed)
+{
+    TempDir dir("mqtt-acceld-restart");
+    Broker broker(dir);
+    START_BROKER(broker);
+    Subscriber sub(broker.port(), { "acceld/#" });
+    ASSERT_TRUE(sub.wait_connected(5000));
+    Board board("r1", broker.url(), { "--rate", "5", "--reconnect-min", "0.2", "--reconnect-max", "1" });
+    START_BOARD(board);
+    ASSERT_TRUE(sub.wait_for("acceld/r1/tilt", 10000));
+    board.daemon().stop();
+    auto off = sub.wait_for(
+        "acceld/r1/availability", 3000, [](const Message& m) { return m.payload == "offline"; });
+    ASSERT_TRUE(off) << board.bridge().log();
+    auto st = sub.wait_for("acceld/r1/status", 3000,
+        [](const Message& m) { return parse(m).value("acceld", "") == "disconnected"; });
+    ASSERT_TRUE(st);
+    sub.clear();
+    std::string error;
+    ASSERT_TRUE(board.daemon().start(error)) << error;
+    ASSERT_TRUE(sub.wait_for("acceld/r1/tilt", 5000)) << board.bridge().log();
+    auto on = sub.wait_for(
+        "acceld/r1/availability", 3000, [](const Message& m) { return m.payload == "online"; });
+    EXPECT_TRUE(on);
+    EXPECT_TRUE(board.bridge().running());
+}
+
+TEST(Bridge, WrongPasswordIsAConfigurationExit)
+{
+    TempDir dir("mqtt-password");
+    Broker broker(dir, { .password = true });
+    START_BROKER(broker);
+    hardening::write_file(dir.file("wrong.password"), "not-the-secret\n");
+    Board board("pw", broker.url(), { "--username", "board", "--password-file", dir.file("wrong.password") });
+    START_BOARD(board);
+    auto rc = board.bridge().wait_exit(10000);
+    ASSERT_TRUE(rc) << "a refused password must not be retried for ever";
+    EXPECT_EQ(*rc, kExitConfig);
+    const std::string log = board.bridge().log();
+    EXPECT_NE(log.find("<3>broker " + broker.url() + " refused the connection"), std::string::npos) << log;
+    EXPECT_NE(log.find("not retrying"), std::string::npos) << log;
+}
+
+TEST(Bridge, TlsWithClientCertificateAndPassword)
+{
+    TempDir dir("mqtt-tls");
+    TlsMaterial tls;
+    std::string error;
+    ASSERT_TRUE(make_tls_material(dir.path(), tls, error)) << error;
+    Broker broker(dir, { .password = true, .tls = true, .require_certificate = true }, &tls);
+    START_BROKER(broker);
+    Board board("tls1", broker.url(),
+        { "--rate", "2", "--ca-file", tls.ca, "--cert-file", tls.client_cert, "--key-file", tls.client_key,
+            "--username", "board", "--password-file", broker.password_file() });
+    START_BOARD(board);
+    Subscriber sub(broker.port(), { "acceld/#" }, { &tls, "board", "board-secret" });
+    ASSERT_TRUE(sub.wait_connected(10000)) << broker.log();
+    auto tilt = sub.wait_for("acceld/tls1/tilt", 10000);
+    ASSERT_TRUE(tilt) << board.bridge().log();
+    EXPECT_TRUE(parse(*tilt).is_object());
+    auto a = sub.wait_for("acceld/tls1/availability", 3000);
+    ASSERT_TRUE(a);
+    EXPECT_EQ(a->payload, "online");
+    EXPECT_NE(broker.log().find("as tls1"), std::string::npos) << broker.log();
+    EXPECT_NE(board.bridge().log().find("connected to " + broker.url()), std::string::npos);
+}
+
+TEST(Bridge, UntrustedBrokerCertificateIsAConfigurationExit)
+{
+    TempDir dir("mqtt-tls-bad");
+    TlsMaterial tls;
+    std::string error;
+    ASSERT_TRUE(make_tls_material(dir.path(), tls, error)) << error;
+    Broker broker(dir, { .tls = true }, &tls);
+    START_BROKER(broker);
+    Board board("tls2", broker.url(), { "--ca-file", tls.other_ca });
+    START_BOARD(board);
+    auto rc = board.bridge().wait_exit(10000);
+    ASSERT_TRUE(rc) << board.bridge().log();
+    EXPECT_EQ(*rc, kExitConfig);
+    const std::string log = board.bridge().log();
+    EXPECT_NE(log.find("<3>TLS with " + broker.url() + " failed"), std::string::npos) << log;
+}
+
+} // namespace
+} // namespace acceld::mqtt::test
