@@ -1,5 +1,5 @@
 # Benchmarks print figures; nothing here is a test. `cmake --build build --target bench` runs them all.
 add_custom_target(bench)
-foreach(part driver calib daemon e2e)
+foreach(part driver calib daemon e2e mqtt)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${part}_bench.cmake)
 endforeach()

@@ -186,8 +186,10 @@ Status finish_broker_settings(BrokerSettings& b)
     if (!address)
         return address.error();
     b.address = *address;
-    if (b.keepalive_s < 2 || b.keepalive_s > 65535)
-        return Error(EINVAL, "keepalive_s: " + std::to_string(b.keepalive_s) + " is outside 2..65535 s");
+    if (b.keepalive_s < 5 || b.keepalive_s > 65535)
+        return Error(EINVAL,
+            "keepalive_s: " + std::to_string(b.keepalive_s)
+                + " is outside 5..65535 s (libmosquitto refuses less than 5)");
     if (b.tls.cert_file.empty() != b.tls.key_file.empty())
         return Error(EINVAL, "cert_file and key_file: give both or neither");
     const bool any_tls = !b.tls.ca_file.empty() || !b.tls.cert_file.empty();

@@ -21,8 +21,9 @@ set(ACCELD_CONFDIR ${CMAKE_INSTALL_FULL_SYSCONFDIR}/acceld)
 set(ACCELD_DOCDIR ${CMAKE_INSTALL_FULL_DATAROOTDIR}/doc/acceld)
 configure_file(acceld.service.in ${CMAKE_CURRENT_BINARY_DIR}/acceld.service @ONLY)
 configure_file(acceld.socket.in ${CMAKE_CURRENT_BINARY_DIR}/acceld.socket @ONLY)
+configure_file(acceld-mqtt.service.in ${CMAKE_CURRENT_BINARY_DIR}/acceld-mqtt.service @ONLY)
 
-foreach(program acceld accelctl)
+foreach(program acceld accelctl acceld-mqtt)
   if(TARGET ${program})
     install(TARGETS ${program} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
@@ -30,6 +31,15 @@ endforeach()
 
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/acceld.service ${CMAKE_CURRENT_BINARY_DIR}/acceld.socket
         DESTINATION ${ACCELD_SYSTEMD_UNITDIR})
+# acceld-mqtt's unit is installed, not enabled; its settings are an example until copied to
+# /etc/acceld/mqtt.toml (the unit's ConditionPathExists=), so a fresh install publishes nothing.
+if(TARGET acceld-mqtt)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/acceld-mqtt.service DESTINATION ${ACCELD_SYSTEMD_UNITDIR})
+  install(FILES ${PROJECT_SOURCE_DIR}/config/mqtt.toml DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/doc/acceld/examples)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/docs/MQTT.md)
+    install(FILES ${PROJECT_SOURCE_DIR}/docs/MQTT.md DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/doc/acceld)
+  endif()
+endif()
 install(FILES acceld.sysusers DESTINATION lib/sysusers.d RENAME acceld.conf)
 install(FILES 60-acceld.rules DESTINATION lib/udev/rules.d)
 if(EXISTS ${PROJECT_SOURCE_DIR}/config/acceld.toml)

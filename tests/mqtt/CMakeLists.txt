@@ -6,6 +6,14 @@ add_executable(mqtt_tests mqtt_unit_test.cpp)
 target_link_libraries(mqtt_tests PRIVATE acceld_mqtt GTest::gtest_main)
 gtest_discover_tests(mqtt_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS mqtt TIMEOUT 60)
 
+# The unit: systemd-analyze verify, and security at most 2.0.
+find_program(SYSTEMD_ANALYZE systemd-analyze)
+if(SYSTEMD_ANALYZE)
+  add_test(NAME mqtt_unit_check
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check-unit.sh ${PROJECT_BINARY_DIR}/systemd $<TARGET_FILE:acceld-mqtt>)
+  set_tests_properties(mqtt_unit_check PROPERTIES LABELS "mqtt;systemd")
+endif()
+
 find_program(MOSQUITTO_BROKER mosquitto PATHS /usr/sbin /usr/local/sbin)
 find_program(MOSQUITTO_PASSWD mosquitto_passwd)
 find_program(OPENSSL openssl)
@@ -13,14 +21,17 @@ if(NOT TARGET hardening_harness OR NOT MOSQUITTO_BROKER OR NOT MOSQUITTO_PASSWD 
   message(STATUS "mqtt_broker_tests: needs mosquitto, mosquitto_passwd and openssl; not built")
   return()
 endif()
-add_executable(mqtt_broker_tests broker_test.cpp fleet_test.cpp mqtt_fixture.cpp)
-target_link_libraries(mqtt_broker_tests PRIVATE acceld_mqtt hardening_harness GTest::gtest_main Threads::Threads)
-target_compile_definitions(mqtt_broker_tests PRIVATE
+# The broker, boards and subscriber of the tests, shared with bench/mqtt_bench.
+add_library(mqtt_fixture STATIC mqtt_fixture.cpp)
+target_link_libraries(mqtt_fixture PUBLIC acceld_mqtt hardening_harness Threads::Threads)
+target_compile_definitions(mqtt_fixture PRIVATE
   ACCELD_MQTT_PATH="$<TARGET_FILE:acceld-mqtt>"
   MOSQUITTO_PATH="${MOSQUITTO_BROKER}"
   MOSQUITTO_PASSWD_PATH="${MOSQUITTO_PASSWD}"
   OPENSSL_PATH="${OPENSSL}")
-add_dependencies(mqtt_broker_tests acceld-mqtt acceld)
+add_dependencies(mqtt_fixture acceld-mqtt acceld)
+add_executable(mqtt_broker_tests broker_test.cpp fleet_test.cpp)
+target_link_libraries(mqtt_broker_tests PRIVATE mqtt_fixture GTest::gtest_main)
 gtest_discover_tests(mqtt_broker_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-Fleet*"
                      PROPERTIES LABELS mqtt TIMEOUT 120)
 gtest_discover_tests(mqtt_broker_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Fleet*"

@@ -1,7 +1,8 @@
 // The fleet case (label "long"): 16 simulated boards, each acceld --simulate with its own acceld-mqtt at
-// 1, 2, 5 or 10 Hz, for 30 s against one mosquitto; then a kill -9 of one bridge (offline by the will
-// within 1.5 keep-alives) and the broker stopped for 10 s (every bridge back within its backoff, the
-// retained topics there again, the tilt messages lost while it was away counted in status).
+// 1, 2, 5 or 10 Hz, for 30 s against one mosquitto; then a kill -9 of one bridge and a SIGSTOP of
+// another (offline by the will within 1.5 keep-alives; the stopped one back after SIGCONT), and the broker
+// stopped for 10 s (every bridge back within its backoff, the retained topics there again, the tilt messages
+// lost while it was away counted in status).
 #include <cmath>
 #include <csignal>
 #include <memory>
@@ -15,7 +16,7 @@ namespace acceld::mqtt::test {
 namespace {
 
 constexpr int kBoards = 16;
-constexpr double kKeepalive = 2; // s
+constexpr double kKeepalive = 5; // s, the least libmosquitto takes
 constexpr double kReconnectMax = 2; // s
 constexpr int kQueueLimit = 4;
 constexpr double kRates[] = { 1, 2, 5, 10 };
@@ -48,7 +49,7 @@ TEST(Fleet, SixteenBoardsThroughKillAndBrokerRestart)
             std::vector<std::string> { "--rate", std::to_string(rate), "--keepalive",
                 std::to_string(static_cast<int>(kKeepalive)), "--reconnect-min", "0.5", "--reconnect-max",
                 std::to_string(kReconnectMax), "--queue-limit", std::to_string(kQueueLimit),
-                "--status-interval", "5", "--log-level", "info" }));
+                "--status-interval", "5" }));
         ASSERT_TRUE(boards.back()->start(error)) << error;
     }
     for (auto& b : boards)
@@ -97,6 +98,23 @@ TEST(Fleet, SixteenBoardsThroughKillAndBrokerRestart)
     EXPECT_LE(off->received - killed, 1.5 * kKeepalive + 1.0)
         << "offline after " << off->received - killed << " s";
     victim.bridge().wait_exit(1000);
+    // The kernel closed the killed bridge's socket, so that was at once. A board that loses power or its
+    // network sends nothing more: a stopped bridge stands in for it, and the broker's keep-alive
+    // (1.5 keep-alives without a packet) publishes the will.
+    Board& frozen = *boards[1];
+    const double stopped_at = unix_now();
+    frozen.bridge().signal(SIGSTOP);
+    auto gone = sub.wait_for(frozen.prefix() + "/availability", static_cast<int>(kKeepalive * 1500 + 3000),
+        [](const Message& m) { return m.payload == "offline"; });
+    ASSERT_TRUE(gone) << "no offline from the keep-alive";
+    EXPECT_GE(gone->received - stopped_at, kKeepalive - 1.0) << "too early for a keep-alive";
+    EXPECT_LE(gone->received - stopped_at, 1.5 * kKeepalive + 1.0)
+        << "offline after " << gone->received - stopped_at;
+    frozen.bridge().signal(SIGCONT);
+    // It finds its connection gone and comes back on its own.
+    auto back = sub.wait_for(frozen.prefix() + "/availability", static_cast<int>((kReconnectMax + 8) * 1000),
+        [&](const Message& m) { return m.payload == "online" && m.received > gone->received; });
+    ASSERT_TRUE(back) << frozen.bridge().log();
 
     // The broker away for 10 s; it comes back empty (no persistence), so the bridges must republish.
     broker.stop();

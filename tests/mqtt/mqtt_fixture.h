@@ -70,6 +70,7 @@ public:
     bool start(std::string& error); // waits until the port accepts
     void stop();
     int port() const { return port_; }
+    pid_t pid() const { return process_.pid(); }
     std::string url() const;
     std::string log() const { return process_.log(); }
     std::string password_file() const; // the bridge's file with the right password
