@@ -327,7 +327,7 @@ void Bridge::handle_object(const nlohmann::json& j, double now)
 {
     const std::string cls = j.value("class", "");
     if (cls == "SAMPLE") {
-        handle_sample(j);
+        handle_sample(j, now);
     } else if (cls == "STATUS") {
         handle_status(j);
     } else if (cls == "VERSION") {
@@ -342,7 +342,7 @@ void Bridge::handle_object(const nlohmann::json& j, double now)
     }
 }
 
-void Bridge::handle_sample(const nlohmann::json& j)
+void Bridge::handle_sample(const nlohmann::json& j, double now)
 {
     ++counters_.samples;
     if (auto d = j.find("dropped"); d != j.end() && d->is_number_unsigned())
@@ -356,8 +356,12 @@ void Bridge::handle_sample(const nlohmann::json& j)
         calibrated_ = cal;
         status_dirty_ = true;
     }
+    // A burst of old samples (the bridge was stopped or starved, acceld kept them) is not replayed as a
+    // backlog: it joins the block until the samples are current again, so one message carries its mean.
+    // acceld's "mono" is this host's CLOCK_MONOTONIC.
     const double mono = accumulator_.newest_mono();
-    if (gate_.due(mono)) {
+    const bool stale = now - mono > std::max(2.0 / config_.rate_hz, 1.0);
+    if (!stale && gate_.due(mono)) {
         gate_.sent(mono);
         enqueue_tilt(accumulator_.take());
     }

@@ -62,7 +62,7 @@ private:
     void connect_acceld(double now);
     void acceld_lost(const std::string& why, double now);
     void handle_object(const nlohmann::json& j, double now);
-    void handle_sample(const nlohmann::json& j);
+    void handle_sample(const nlohmann::json& j, double now);
     void handle_status(const nlohmann::json& j);
     void enqueue_tilt(nlohmann::json payload);
     void drain();

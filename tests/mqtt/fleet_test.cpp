@@ -1,6 +1,7 @@
 // The fleet case (label "long"): 16 simulated boards, each acceld --simulate with its own acceld-mqtt at
 // 1, 2, 5 or 10 Hz, for 30 s against one mosquitto; then a kill -9 of one bridge and a SIGSTOP of
-// another (offline by the will within 1.5 keep-alives; the stopped one back after SIGCONT), and the broker
+// another (offline by the will: at once for the killed one, after the keep-alive for the stopped one,
+// which comes back after SIGCONT), and the broker
 // stopped for 10 s (every bridge back within its backoff, the retained topics there again, the tilt messages
 // lost while it was away counted in status).
 #include <cmath>
@@ -104,17 +105,29 @@ TEST(Fleet, SixteenBoardsThroughKillAndBrokerRestart)
     Board& frozen = *boards[1];
     const double stopped_at = unix_now();
     frozen.bridge().signal(SIGSTOP);
-    auto gone = sub.wait_for(frozen.prefix() + "/availability", static_cast<int>(kKeepalive * 1500 + 3000),
+    auto gone = sub.wait_for(frozen.prefix() + "/availability", static_cast<int>(kKeepalive * 2500 + 3000),
         [](const Message& m) { return m.payload == "offline"; });
     ASSERT_TRUE(gone) << "no offline from the keep-alive";
     EXPECT_GE(gone->received - stopped_at, kKeepalive - 1.0) << "too early for a keep-alive";
-    EXPECT_LE(gone->received - stopped_at, 1.5 * kKeepalive + 1.0)
+    // The MQTT specification says 1.5 keep-alives; mosquitto 2.0 sweeps its clients' keep-alives in
+    // whole seconds and was measured here at 9.0 and 10.1 s for 5 s.
+    EXPECT_LE(gone->received - stopped_at, 2 * kKeepalive + 1.5)
         << "offline after " << gone->received - stopped_at;
     frozen.bridge().signal(SIGCONT);
     // It finds its connection gone and comes back on its own.
     auto back = sub.wait_for(frozen.prefix() + "/availability", static_cast<int>((kReconnectMax + 8) * 1000),
         [&](const Message& m) { return m.payload == "online" && m.received > gone->received; });
     ASSERT_TRUE(back) << frozen.bridge().log();
+    // The samples of its pause were not replayed as a backlog: one message carries their mean.
+    ASSERT_TRUE(sub.wait_for(
+        frozen.prefix() + "/tilt", 5000, [&](const Message& m) { return m.received > back->received; }));
+    double most = 0;
+    for (const auto& m : sub.on(frozen.prefix() + "/tilt")) {
+        if (m.received > gone->received) {
+            most = std::max(most, parse(m)["samples"].get<double>());
+        }
+    }
+    EXPECT_GE(most, 40 * kKeepalive) << "the pause's samples in one block";
 
     // The broker away for 10 s; it comes back empty (no persistence), so the bridges must republish.
     broker.stop();
@@ -126,6 +139,9 @@ TEST(Fleet, SixteenBoardsThroughKillAndBrokerRestart)
     ASSERT_TRUE(after.wait_connected(5000));
     for (size_t i = 1; i < boards.size(); ++i) {
         Board& b = *boards[i];
+        // (The board stopped with SIGSTOP has its own history of disconnections: its counts are not
+        // the outage's alone.)
+        const bool counts = i != 1;
         const double rate = kRates[i % 4];
         // Back within its backoff (plus the connect itself): a retained availability online, a status
         // that counts the messages dropped while the broker was away, and tilt again.
@@ -139,9 +155,11 @@ TEST(Fleet, SixteenBoardsThroughKillAndBrokerRestart)
         const json c = parse(*s)["counters"];
         // Made while away: rate x the outage; kept: the queue's 4; the rest dropped and counted.
         const double made = rate * (restarted - stopped);
-        EXPECT_GE(c["dropped_queue"].get<double>(), made - kQueueLimit - rate * (kReconnectMax + 2))
-            << b.id() << c;
-        EXPECT_LE(c["dropped_queue"].get<double>(), made + rate * (kReconnectMax + 4)) << b.id() << c;
+        if (counts) {
+            EXPECT_GE(c["dropped_queue"].get<double>(), made - kQueueLimit - rate * (kReconnectMax + 2))
+                << b.id() << c;
+            EXPECT_LE(c["dropped_queue"].get<double>(), made + rate * (kReconnectMax + 4)) << b.id() << c;
+        }
         EXPECT_TRUE(after.wait_for(b.prefix() + "/tilt", 5000)) << b.id();
         EXPECT_TRUE(b.bridge().running()) << b.id();
     }
