@@ -57,7 +57,10 @@ bool one_bridge(double rate, double seconds)
         std::fprintf(stderr, "%s\n", error.c_str());
         return false;
     }
-    sub.wait_for("acceld/bench/tilt", 10000);
+    if (!sub.wait_for("acceld/bench/tilt", 10000)) {
+        std::fprintf(stderr, "no tilt: %s\n", board.bridge().log().c_str());
+        return false;
+    }
     sleep_s(2); // past the start-up
     const pid_t pid = board.bridge().pid();
     const double cpu0 = acceld::process_cpu_seconds(pid);
@@ -91,6 +94,12 @@ bool many_bridges(int n, double rate, double seconds)
     Subscriber sub(broker.port(), { "acceld/+/tilt" });
     sub.wait_connected(5000);
     sleep_s(3); // every board streaming
+    for (auto& b : boards) {
+        if (!b->bridge().running()) {
+            std::fprintf(stderr, "%s's bridge exited: %s\n", b->id().c_str(), b->bridge().log().c_str());
+            return false;
+        }
+    }
     const double t0 = unix_now();
     const double cpu0 = acceld::process_cpu_seconds(boards[0]->bridge().pid());
     const double broker0 = acceld::process_cpu_seconds(broker.pid());

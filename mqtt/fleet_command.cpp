@@ -70,7 +70,8 @@ int run_fleet(FleetOptions o)
     sigemptyset(&mask);
     sigaddset(&mask, SIGINT);
     sigaddset(&mask, SIGTERM);
-    sigprocmask(SIG_BLOCK, &mask, nullptr);
+    sigset_t old_mask;
+    sigprocmask(SIG_BLOCK, &mask, &old_mask);
     const int sfd = ::signalfd(-1, &mask, SFD_CLOEXEC | SFD_NONBLOCK);
 
     const bool live = !o.json && !o.once;
@@ -143,6 +144,7 @@ int run_fleet(FleetOptions o)
     raw->disconnect();
     if (sfd >= 0)
         ::close(sfd);
+    sigprocmask(SIG_SETMASK, &old_mask, nullptr);
     return rc;
 }
 

@@ -32,7 +32,7 @@ target_compile_definitions(mqtt_fixture PRIVATE
 add_dependencies(mqtt_fixture acceld-mqtt acceld)
 add_executable(mqtt_broker_tests broker_test.cpp fleet_test.cpp)
 target_link_libraries(mqtt_broker_tests PRIVATE mqtt_fixture GTest::gtest_main)
-gtest_discover_tests(mqtt_broker_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-Fleet*"
+gtest_discover_tests(mqtt_broker_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-Fleet.*"
                      PROPERTIES LABELS mqtt TIMEOUT 120)
-gtest_discover_tests(mqtt_broker_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Fleet*"
+gtest_discover_tests(mqtt_broker_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Fleet.*"
                      PROPERTIES LABELS "mqtt;long" TIMEOUT 300)

@@ -6,8 +6,10 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "mqtt/bridge_config.h"
+#include "mqtt/fleet_command.h"
 #include "tests/mqtt/mqtt_fixture.h"
 
 namespace acceld::mqtt::test {
@@ -207,6 +209,91 @@ TEST(Bridge, UntrustedBrokerCertificateIsAConfigurationExit)
     EXPECT_EQ(*rc, kExitConfig);
     const std::string log = board.bridge().log();
     EXPECT_NE(log.find("<3>TLS with " + broker.url() + " failed"), std::string::npos) << log;
+}
+
+// `accelctl fleet`'s view, run in this process with its standard output in a file.
+std::string run_fleet_captured(const FleetOptions& o, int& rc)
+{
+    char path[] = "/tmp/acceld-fleet-out-XXXXXX";
+    const int fd = ::mkstemp(path);
+    std::fflush(stdout);
+    const int saved = ::dup(STDOUT_FILENO);
+    ::dup2(fd, STDOUT_FILENO);
+    rc = run_fleet(o);
+    std::fflush(stdout);
+    ::dup2(saved, STDOUT_FILENO);
+    ::close(saved);
+    ::close(fd);
+    std::string out = hardening::read_file(path);
+    ::unlink(path);
+    return out;
+}
+
+TEST(FleetCommand, ShowsEveryBoardFromTheBroker)
+{
+    TempDir dir("mqtt-fleet-view");
+    Broker broker(dir);
+    START_BROKER(broker);
+    Subscriber sub(broker.port(), { "acceld/#" });
+    ASSERT_TRUE(sub.wait_connected(5000));
+    Board a("alpha", broker.url(), { "--rate", "5" });
+    Board b("beta", broker.url(), { "--rate", "5" });
+    START_BOARD(a);
+    START_BOARD(b);
+    ASSERT_TRUE(sub.wait_for("acceld/alpha/tilt", 10000));
+    ASSERT_TRUE(sub.wait_for("acceld/beta/tilt", 10000));
+    b.bridge().signal(SIGTERM); // beta goes offline, its last tilt stays in the view's past
+    ASSERT_TRUE(b.bridge().wait_exit(5000));
+
+    FleetOptions o;
+    o.broker.url = broker.url();
+    o.json = true;
+    o.wait_s = 1.5;
+    int rc = -1;
+    const std::string out = run_fleet_captured(o, rc);
+    EXPECT_EQ(rc, 0);
+    const json boards = json::parse(out, nullptr, false);
+    ASSERT_TRUE(boards.is_array()) << out;
+    ASSERT_EQ(boards.size(), 2u) << out;
+    EXPECT_EQ(boards[0]["id"], "alpha");
+    EXPECT_EQ(boards[0]["online"], true);
+    EXPECT_NEAR(boards[0]["g_norm"].get<double>(), 1.0, 0.05);
+    EXPECT_TRUE(boards[0]["pitch"].is_number());
+    EXPECT_TRUE(boards[0]["calibrated"].is_boolean());
+    EXPECT_LT(boards[0]["age_s"].get<double>(), 1.0) << "alpha publishes at 5 Hz";
+    EXPECT_EQ(boards[0]["status"]["acceld"], "connected");
+    EXPECT_EQ(boards[1]["id"], "beta");
+    EXPECT_EQ(boards[1]["online"], false) << "retained offline";
+    EXPECT_TRUE(boards[1]["age_s"].is_null()) << "no tilt since the view started (tilt is not retained)";
+
+    o.json = false;
+    o.once = true;
+    const std::string table = run_fleet_captured(o, rc);
+    EXPECT_EQ(rc, 0);
+    EXPECT_NE(table.find("BOARD"), std::string::npos) << table;
+    EXPECT_NE(table.find("alpha  yes"), std::string::npos) << table;
+    EXPECT_NE(table.find("beta   no"), std::string::npos) << table;
+
+    // A broker that is not there: 69.
+    o.broker.url = "mqtt://127.0.0.1:" + std::to_string(free_port());
+    run_fleet_captured(o, rc);
+    EXPECT_EQ(rc, 69);
+}
+
+TEST(FleetCommand, RefusedCredentialsExit77)
+{
+    TempDir dir("mqtt-fleet-pw");
+    Broker broker(dir, { .password = true });
+    START_BROKER(broker);
+    hardening::write_file(dir.file("wrong"), "nope\n");
+    FleetOptions o;
+    o.broker.url = broker.url();
+    o.broker.username = "board";
+    o.broker.password_file = dir.file("wrong");
+    o.json = true;
+    int rc = -1;
+    run_fleet_captured(o, rc);
+    EXPECT_EQ(rc, 77);
 }
 
 } // namespace

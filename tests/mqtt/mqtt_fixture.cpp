@@ -1,6 +1,7 @@
 // See mqtt_fixture.h.
 #include "tests/mqtt/mqtt_fixture.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
@@ -93,6 +94,9 @@ bool Process::start(const std::vector<std::string>& argv, const std::string& log
         for (int fd = 3; fd < 1024; ++fd)
             ::close(fd);
         ::unsetenv("NOTIFY_SOCKET");
+        sigset_t none;
+        sigemptyset(&none);
+        sigprocmask(SIG_SETMASK, &none, nullptr);
         std::vector<char*> args;
         for (const auto& a : argv)
             args.push_back(const_cast<char*>(a.c_str()));
@@ -384,7 +388,11 @@ Board::Board(const std::string& id, const std::string& broker_url, std::vector<s
 std::vector<std::string> Board::bridge_argv() const
 {
     std::vector<std::string> argv = { ACCELD_MQTT_PATH, "--config", "/dev/null", "--socket",
-        dir_.file("acceld.sock"), "--broker", broker_url_, "--client-id", id_, "--log-level", "debug" };
+        dir_.file("acceld.sock"), "--broker", broker_url_, "--client-id", id_ };
+    if (std::find(extra_.begin(), extra_.end(), "--log-level") == extra_.end()) {
+        argv.push_back("--log-level");
+        argv.push_back("debug");
+    }
     argv.insert(argv.end(), extra_.begin(), extra_.end());
     return argv;
 }
