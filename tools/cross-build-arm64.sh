@@ -12,7 +12,8 @@ export DEBIAN_FRONTEND=noninteractive
 # Architecture-independent headers come from the host's packages; libraries from :arm64 ones.
 host_packages=(crossbuild-essential-arm64 qemu-user-static cmake pkg-config dpkg-dev fakeroot
                libeigen3-dev nlohmann-json3-dev libcli11-dev libsystemd-dev systemd)
-target_packages=(libgpiod-dev libsystemd-dev libtomlplusplus-dev libgtest-dev libgmock-dev libbenchmark-dev)
+target_packages=(libgpiod-dev libsystemd-dev libtomlplusplus-dev libgtest-dev libgmock-dev libbenchmark-dev
+                 libmosquitto-dev)
 wanted=("${host_packages[@]}")
 for p in "${target_packages[@]}"; do wanted+=("$p:arm64"); done
 missing=()

@@ -17,8 +17,10 @@ endif()
 find_program(MOSQUITTO_BROKER mosquitto PATHS /usr/sbin /usr/local/sbin)
 find_program(MOSQUITTO_PASSWD mosquitto_passwd)
 find_program(OPENSSL openssl)
-if(NOT TARGET hardening_harness OR NOT MOSQUITTO_BROKER OR NOT MOSQUITTO_PASSWD OR NOT OPENSSL)
-  message(STATUS "mqtt_broker_tests: needs mosquitto, mosquitto_passwd and openssl; not built")
+# Not in a cross build: the broker is the build machine's, the boards would run under qemu-user.
+if(CMAKE_CROSSCOMPILING OR NOT TARGET hardening_harness OR NOT MOSQUITTO_BROKER OR NOT MOSQUITTO_PASSWD
+   OR NOT OPENSSL)
+  message(STATUS "mqtt_broker_tests: needs mosquitto, mosquitto_passwd and openssl, natively; not built")
   return()
 endif()
 # The broker, boards and subscriber of the tests, shared with bench/mqtt_bench.
