@@ -21,3 +21,5 @@ foreach(program accelctl acceld)
   add_executable(${program} ${program}_main.cpp)
   target_link_libraries(${program} PRIVATE acceld_daemon)
 endforeach()
+# `accelctl fleet` is the MQTT bridge's view of every board (mqtt/fleet_command.h).
+target_link_libraries(accelctl PRIVATE acceld_mqtt)
