@@ -40,9 +40,12 @@ foreach(component common driver sim calib daemon mqtt)
   add_subdirectory(${component})
 endforeach()
 
-# Install rules, systemd units and the Debian package.
+# Install rules, systemd units, manual pages and the Debian package.
 if(EXISTS ${PROJECT_SOURCE_DIR}/systemd/CMakeLists.txt)
   add_subdirectory(systemd)
+endif()
+if(EXISTS ${PROJECT_SOURCE_DIR}/docs/man/CMakeLists.txt)
+  add_subdirectory(docs/man)
 endif()
 if(EXISTS ${PROJECT_SOURCE_DIR}/cmake/packaging.cmake)
   include(cmake/packaging.cmake)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages acceld needs to build and test, skipping what is already there.
 set -euo pipefail
-packages=(build-essential cmake pkg-config git
+packages=(build-essential cmake pkg-config git scdoc man-db
           libgpiod-dev libeigen3-dev libsystemd-dev nlohmann-json3-dev libtomlplusplus-dev libcli11-dev
           libgtest-dev libgmock-dev libbenchmark-dev
           libmosquitto-dev mosquitto

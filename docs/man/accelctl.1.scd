@@ -1,0 +1,212 @@
+accelctl(1)
+
+# NAME
+
+accelctl - read, watch and calibrate the ADXL345 tilt sensor served by acceld
+
+# SYNOPSIS
+
+*accelctl* [*--socket* _PATH_] [*--json*] *read*|*watch*|*status*|*calibrate*|*calibration* [_OPTIONS_]
+
+*accelctl* *probe* [*--bus* _DEVICE_] [*--address* _ADDR_] [*--self-test*] [_OPTIONS_]
+
+*accelctl* *fit* *--input* _FILE_ [_OPTIONS_]
+
+# DESCRIPTION
+
+*accelctl* is the client of *acceld*(8). Its daemon commands connect to the daemon's Unix socket, send
+one request and print the answer: a human-readable text by default, or with *--json* the daemon's own
+JSON objects, one a line, as the protocol defines them. Two commands work without the daemon: *probe*
+opens the sensor's I2C bus directly, and *fit* calibrates from a recording file.
+
+# GLOBAL OPTIONS
+
+*--socket* _PATH_
+	The daemon's socket. Default: *$ACCELD_SOCKET*, else _/run/acceld/acceld.sock_.
+
+*--json*
+	Print the daemon's objects as newline-delimited JSON instead of text. Each daemon command also
+	takes *--json* after its name.
+
+*-h*, *--help*
+	Print a summary of the commands (or, after a command, of its options) and exit.
+
+# DAEMON COMMANDS
+
+*read*
+	Print the latest calibrated sample: pitch and roll in degrees, acceleration in g and its
+	magnitude, the raw counts, and whether a calibration was applied.
+
+*watch* [*-n* _COUNT_] [*--rate* _HZ_] [*--raw*]
+	Stream samples until interrupted (Ctrl-C), or until _COUNT_ samples (*-n*, *--count*). On a
+	terminal one line is updated in place; otherwise each sample is a line of sequence number, pitch,
+	roll and g on the three axes. *--rate* decimates to _HZ_ samples per second (0 to 3200; 0, the
+	default, sends every sample). *--raw* streams uncalibrated g (raw counts divided by the LSB per g).
+	When the client reads too slowly the daemon drops whole samples; *watch* says how many at the end.
+
+*status*
+	Print the sensor's state, the output and device rates, the range, DEVID, the interrupt source,
+	the calibration in force, the clients and the sample, error and drop counters.
+
+*calibrate* [*--method* _METHOD_] [*--poses* _N_] [*--free* [*--duration* _S_]] [*--dry-run*]
+	Run a calibration session on the daemon. In guided mode (the default) the daemon asks for one
+	orientation after another, and *accelctl* prints each instruction and a progress bar: hold the
+	sensor still in each until it is captured. *--poses* sets the number of orientations (6 to 26;
+	default *calibration.poses*). *--free* collects whatever still orientations are made for
+	*--duration* seconds (1 to 3600; default *calibration.free_duration_s*). *--method* is *auto*
+	(the default), *pso*, *pso12* or *six-position*. *--dry-run* computes the calibration and prints
+	it without applying or saving it. Ctrl-C cancels the session on the daemon. Only members of the
+	configured admin group (*socket.admin_group*) and root may calibrate when that group is set.
+
+*calibration* [*show*|*reset*|*export* _FILE_]
+	*show* (the default) prints the calibration in force: its file, method, date, the sensor it was
+	made on, the residual and the coefficients *K* and *b*. *reset* removes it, and the daemon runs
+	uncalibrated. *export* writes it to _FILE_ (*-* for standard output) in the coefficient file format
+	that *fit --output* writes.
+
+# OFFLINE COMMANDS
+
+*probe* [_OPTIONS_]
+	Open the ADXL345 directly and print its DEVID, its configuration and a few seconds of samples.
+	It configures the sensor itself, so stop the daemon first (*systemctl stop acceld.socket
+	acceld.service*). It needs read and write access to the bus (group *i2c*, or root).
+
+	*--bus* _DEVICE_
+		The I2C bus device (default _/dev/i2c-1_).
+
+	*--address* _ADDR_
+		The 7-bit address: *0x53* (the default, ALT ADDRESS low) or *0x1D* (ALT ADDRESS high).
+
+	*--self-test*
+		Run the datasheet self-test first and check the output change against its limits.
+
+	*--supply-voltage* _V_
+		The sensor's supply voltage, which scales the self-test limits (default 3.3).
+
+	*--seconds* _S_
+		Seconds of samples to show (default 2, at most 3600).
+
+	*--rate* _HZ_
+		Output rate in Hz, 1 to 3200 (default 40).
+
+	*--simulate*
+		Use the simulated ADXL345 (still, level) instead of a bus.
+
+	*--json*
+		Print one JSON object instead of text.
+
+*fit* *--input* _FILE_ [_OPTIONS_]
+	Calibrate from a recording, without the daemon: find the still intervals, fit the calibration
+	and print its coefficients and figures.
+
+	*-i*, *--input* _FILE_
+		The recording: CSV with a header naming *t,x,y,z* (or *ax,ay,az*; *t* is optional), or
+		imu_tk's whitespace-separated *t x y z* columns.
+
+	*-m*, *--method* _METHOD_
+		*auto* (the default: PSO, then Levenberg-Marquardt and box alignment), *pso*, *pso12* or
+		*six-position*.
+
+	*--units* _UNITS_
+		The recording's units: *counts*, *g* or *m/s^2* (default: found from the data).
+
+	*--window* _S_
+		The static-detection window and shortest still interval, in seconds (0.05 to 60; default 1).
+
+	*--seed* _N_
+		The optimiser's seed; the same seed gives the same result (default 1).
+
+	*-o*, *--output* _FILE_
+		Write the coefficient file (JSON, atomically) to _FILE_.
+
+	*--report* _FILE_
+		Write an SVG report (|g| distributions, pose residuals) to _FILE_.
+
+	*--compare*
+		Run *six-position*, *pso*, *pso12* and *auto* and print a comparison.
+
+	*--json*
+		Print one JSON object instead of the summary.
+
+# EXIT STATUS
+
+The codes follow *sysexits.h*:
+
+*0*
+	Success.
+
+*64*
+	Usage error: a bad option or argument, or a request the daemon refused as malformed.
+
+*65*
+	The data could not support a calibration: the fit refused it, or saving it failed on the daemon.
+
+*66*
+	*fit*: the recording does not exist or cannot be read.
+
+*69*
+	Unavailable: the daemon is not running or its socket does not exist, it has no sample yet or the
+	sensor is absent, nothing to export; *probe*: the bus or the sensor cannot be reached.
+
+*73*
+	A file could not be written (*calibration export*, *fit --output*, *fit --report*).
+
+*75*
+	Try again later: a calibration is already running, or the daemon serves its maximum of clients.
+
+*77*
+	Permission denied: the socket (join group *acceld*), or a calibration command outside the admin
+	group.
+
+*130*
+	Interrupted (Ctrl-C) during *calibrate*, or while waiting for the daemon.
+
+# ENVIRONMENT
+
+*ACCELD_SOCKET*
+	The socket to connect to when *--socket* is not given.
+
+# FILES
+
+_/run/acceld/acceld.sock_
+	The daemon's socket; group *acceld* may connect.
+
+# EXAMPLES
+
+The latest sample, then ten samples at 5 Hz as JSON:
+
+```
+accelctl read
+accelctl watch -n 10 --rate 5 --json
+```
+
+A guided calibration of 12 orientations, then the result:
+
+```
+accelctl calibrate --poses 12
+accelctl calibration show
+```
+
+Check the wiring before the daemon runs:
+
+```
+accelctl probe --bus /dev/i2c-1 --address 0x53 --self-test
+```
+
+Calibrate from a recording and keep the coefficients:
+
+```
+accelctl fit --input recording.csv --output coefficients.json --report fit.svg
+```
+
+The pitch of every sample, with *jq*(1):
+
+```
+accelctl watch --json | jq .pitch
+```
+
+# SEE ALSO
+
+*acceld*(8), *acceld.toml*(5), *i2cdetect*(8)
+
+The socket protocol: _/usr/share/doc/acceld/PROTOCOL.md_.

@@ -1,0 +1,180 @@
+acceld.toml(5)
+
+# NAME
+
+acceld.toml - configuration of the acceld tilt sensor daemon
+
+# SYNOPSIS
+
+_/etc/acceld/acceld.toml_
+
+# DESCRIPTION
+
+*acceld*(8) reads its configuration from a TOML file, _/etc/acceld/acceld.toml_ unless *--config* names
+another. Every key is optional and has the default shown below; the installed file lists them all, with
+comments. Unknown tables and keys and impossible values stop the daemon with a message that names the
+file, the line and the key. The command-line options *--socket*, *--state-dir* and *--log-level*
+override *socket.path*, *daemon.state_dir* and *daemon.log_level*.
+
+The daemon reads the file when it starts: after a change, *systemctl restart acceld.service*.
+
+# [sensor]
+
+*bus* = "/dev/i2c-1"
+	The I2C bus the ADXL345 is on. A bus or sensor missing at start is reported as absent in
+	*accelctl status* and probed again every half second; the daemon keeps serving.
+
+*address* = 0x53
+	The 7-bit I2C address: 0x53 with ALT ADDRESS low, 0x1D with it high (0x03 to 0x77).
+
+*range_g* = 2
+	The measurement range in g: 2, 4, 8 or 16.
+
+*full_resolution* = true
+	Full resolution keeps 3.9 mg/LSB (256 LSB/g) in every range; false gives 10-bit output.
+
+*rate_hz* = 40
+	Output samples per second, 1 to 3200. The device runs at a native rate that is a multiple of it,
+	and the daemon averages blocks of device samples (40 Hz: 200 Hz, 5 samples averaged).
+
+*ring_capacity* = 4096
+	Samples kept between the sampler and the clients (64 to 4194304).
+
+*mount_matrix* = "1, 0, 0; 0, 1, 0; 0, 0, 1"
+	How the sensor is mounted, in the kernel IIO format "x1, y1, z1; x2, y2, z2; x3, y3, z3": device
+	frame = M x sensor frame, applied after the calibration. It must be a signed permutation (each
+	sensor axis used once) or a rotation.
+
+*gravity* = 9.80665
+	Local gravity in m/s^2 for the *ms2* field of samples (between 9.7 and 9.9).
+
+*realtime_priority* = 10
+	The SCHED_FIFO priority (1 to 99) of the event loop, which services the sensor and sends the
+	samples; 0 keeps normal scheduling. It is used only when the FIFO holds less than 100 ms beyond
+	the watermark (above 200 Hz, and at rates that need a faster native rate). It needs CAP_SYS_NICE
+	or an RLIMIT_RTPRIO this high (*acceld.service* sets *LimitRTPRIO=10*); without either the daemon
+	says so and samples with normal scheduling.
+
+# [interrupt]
+
+*chip* = ""
+	The gpiochip the ADXL345's interrupt pin is wired to: a path ("/dev/gpiochip4"), a name
+	("gpiochip4") or a label ("pinctrl-rp1", "pinctrl-bcm2711"). Prefer the label: chip numbers
+	change between boards and kernels.
+
+*line* = ""
+	The line on that chip: an offset ("17") or a name ("GPIO17"). Set both *chip* and *line*, or
+	neither: with both empty no pin is wired and the FIFO is polled on a timer.
+
+*pin* = 1
+	Which ADXL345 pin the line is connected to: 1 (INT1) or 2 (INT2).
+
+# [socket]
+
+*path* = "/run/acceld/acceld.sock"
+	Where clients connect; at most 107 bytes. Ignored when systemd passes the socket
+	(*acceld.socket*).
+
+*group* = ""
+	The group given to the socket the daemon creates; empty leaves it as created.
+
+*mode* = "0660"
+	The permissions of that socket, as an octal string.
+
+*admin_group* = ""
+	Members of this group (and root) may calibrate, cancel a calibration and reset it; empty lets
+	anyone who can connect do so.
+
+*max_clients* = 64
+	Clients at once (1 to 4096); past it a client gets an *ERROR* *too_many_clients* and is
+	disconnected.
+
+*max_line_bytes* = 4096
+	The longest request line accepted (256 to 1048576 bytes).
+
+*client_queue_bytes* = 262144
+	Output buffered per client (4096 to 67108864 bytes). A client that does not read loses whole
+	messages once this is full; its next sample says how many in *dropped*.
+
+# [daemon]
+
+*state_dir* = "/var/lib/acceld"
+	The directory holding _calibration.json_; an absolute path.
+
+*log_level* = "info"
+	*error*, *warning*, *notice*, *info* or *debug*.
+
+# [calibration]
+
+*poses* = 12
+	Orientations a guided session asks for (6 to 26): the six faces first, then edges, then corners.
+
+*capture_s* = 2.5
+	Seconds of still data captured in each orientation (0.2 to 60).
+
+*still_window_s* = 0.5, *still_threshold_g* = 0.01
+	Stillness: the standard deviation of every axis over *still_window_s* seconds (0.1 to 10) stays
+	under *still_threshold_g*.
+
+*min_separation_deg* = 20.0
+	A pose closer than this to an earlier one is rejected (degrees, 0 to 90).
+
+*pose_tolerance_deg* = 30.0
+	How close to a requested orientation a pose must be to count for it (degrees, 0 to 90).
+
+*free_duration_s* = 60.0
+	How long a free session (*accelctl calibrate --free*) collects when no *--duration* is given.
+
+*method* = "auto"
+	The fit: *auto*, *pso*, *pso12* or *six-position*.
+
+*seed* = 1
+	The optimiser's seed (not negative).
+
+# [simulation]
+
+Used only with *acceld --simulate* or *--replay*.
+
+*seed* = 1
+	The simulated sensor's seed: its errors and noise.
+
+*move_s* = 1.0
+	How long the simulated device takes to turn to each orientation a calibration asks for (seconds,
+	up to 30).
+
+# EXAMPLES
+
+A Raspberry Pi 4 with the sensor at 0x53 on bus 1 and INT1 wired to GPIO17:
+
+```
+[sensor]
+bus = "/dev/i2c-1"
+address = 0x53
+rate_hz = 100
+
+[interrupt]
+chip = "pinctrl-bcm2711"
+line = "GPIO17"
+pin = 1
+```
+
+A board mounted upside down (x and z reversed) that only group *wheel* may calibrate:
+
+```
+[sensor]
+mount_matrix = "-1, 0, 0; 0, 1, 0; 0, 0, -1"
+
+[socket]
+admin_group = "wheel"
+```
+
+# FILES
+
+_/etc/acceld/acceld.toml_
+	The configuration; a conffile of the package, so upgrades keep local changes.
+
+# SEE ALSO
+
+*acceld*(8), *accelctl*(1), *gpioinfo*(1)
+
+TOML: https://toml.io/
