@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Builds acceld_VERSION_ARCH.deb: configures BUILD_DIR (default build-pkg) for /usr without tests or
-# benchmarks, builds, runs CPack, and prints the package's path on the last line.
-# Extra arguments go to CMake (cross builds pass their toolchain file this way).
+# Builds acceld_VERSION_ARCH.deb from a checkout: configures BUILD_DIR (default build-pkg) for /usr
+# without tests or benchmarks, builds (programs and manual pages), runs CPack, and prints the
+# package's path on the last line. Extra arguments go to CMake (cross builds pass their toolchain
+# file this way; -DACCELD_PACKAGE_CONTACT="NAME <ADDRESS>" sets the Maintainer field).
+# lintian (Debian 12's) finds no error and no warning in the result; CI checks that.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$repo/build-pkg}

@@ -1,5 +1,5 @@
 # Install rules: the programs, the systemd units, the sysusers.d and udev files, the configuration
-# (a conffile in the package) and the Raspberry Pi guide; plus the CTest that checks the units.
+# (a conffile in the package) and the guides the manual pages name; plus the CTest that checks the units.
 
 # Debian's systemd.pc names /lib/systemd/system; that is only right when installing into /usr.
 find_package(PkgConfig REQUIRED)
@@ -45,9 +45,12 @@ install(FILES 60-acceld.rules DESTINATION lib/udev/rules.d)
 if(EXISTS ${PROJECT_SOURCE_DIR}/config/acceld.toml)
   install(FILES ${PROJECT_SOURCE_DIR}/config/acceld.toml DESTINATION ${ACCELD_CONFDIR})
 endif()
-if(EXISTS ${PROJECT_SOURCE_DIR}/docs/RASPBERRY_PI.md)
-  install(FILES ${PROJECT_SOURCE_DIR}/docs/RASPBERRY_PI.md DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/doc/acceld)
-endif()
+# The guides the manual pages point to.
+foreach(guide RASPBERRY_PI.md PROTOCOL.md)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/docs/${guide})
+    install(FILES ${PROJECT_SOURCE_DIR}/docs/${guide} DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/doc/acceld)
+  endif()
+endforeach()
 
 # systemd-analyze verify and security on the configured units (tests/systemd/check-units.sh).
 find_program(SYSTEMD_ANALYZE systemd-analyze)

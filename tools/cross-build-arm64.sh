@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Cross-builds acceld for arm64 with Debian's crossbuild-essential-arm64 and the :arm64 development
 # packages, runs the tests but the hardening suite under qemu-user (CMAKE_CROSSCOMPILING_EMULATOR) and builds
-# acceld_VERSION_arm64.deb. BUILD_DIR defaults to build-arm64; the package's path is the last line.
+# acceld_VERSION_arm64.deb, the package for a Raspberry Pi with a 64-bit OS, without building on the board.
+# BUILD_DIR defaults to build-arm64; the package's path is the last line.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$repo/build-arm64}
@@ -11,7 +12,7 @@ export DEBIAN_FRONTEND=noninteractive
 
 # Architecture-independent headers come from the host's packages; libraries from :arm64 ones.
 host_packages=(crossbuild-essential-arm64 qemu-user-static cmake pkg-config dpkg-dev fakeroot
-               libeigen3-dev nlohmann-json3-dev libcli11-dev libsystemd-dev systemd)
+               libeigen3-dev nlohmann-json3-dev libcli11-dev libsystemd-dev systemd scdoc man-db)
 target_packages=(libgpiod-dev libsystemd-dev libtomlplusplus-dev libgtest-dev libgmock-dev libbenchmark-dev
                  libmosquitto-dev)
 wanted=("${host_packages[@]}")
