@@ -12,6 +12,8 @@ accelctl - read, watch and calibrate the ADXL345 tilt sensor served by acceld
 
 *accelctl* *fit* *--input* _FILE_ [_OPTIONS_]
 
+*accelctl* *fleet* *--broker* _URL_ [*--prefix* _PATTERN_] [*--json*|*--once*]
+
 # DESCRIPTION
 
 *accelctl* is the client of *acceld*(8). Its daemon commands connect to the daemon's Unix socket, send
@@ -128,6 +130,27 @@ opens the sensor's I2C bus directly, and *fit* calibrates from a recording file.
 	*--json*
 		Print one JSON object instead of the summary.
 
+# FLEET COMMAND
+
+*fleet* *--broker* _URL_ [_OPTIONS_]
+	Subscribe to the topics that *acceld-mqtt*(1) publishes on an MQTT broker and show every board:
+	its id, whether it is online, pitch, roll, |g|, whether it is calibrated, and the age of its last
+	message. The table refreshes every second until interrupted.
+
+	*--broker* _URL_
+		*mqtt://HOST[:PORT]* or *mqtts://HOST[:PORT]*.
+
+	*--prefix* _PATTERN_
+		The boards' topic prefixes, *+* for any one level (default *acceld/+*).
+
+	*--once*, *--json*
+		Gather for *--wait* seconds (default 2), print the table (or a JSON array) once and exit.
+
+	*--ca-file*, *--cert-file*, *--key-file*, *--username*, *--password-file*
+		TLS and authentication at the broker, as for *acceld-mqtt*(1).
+
+	Exit status 69 when the broker cannot be reached, 77 when it refuses the credentials.
+
 # EXIT STATUS
 
 The codes follow *sysexits.h*:
@@ -207,6 +230,6 @@ accelctl watch --json | jq .pitch
 
 # SEE ALSO
 
-*acceld*(8), *acceld.toml*(5), *i2cdetect*(8)
+*acceld*(8), *acceld.toml*(5), *acceld-mqtt*(1), *i2cdetect*(8)
 
 The socket protocol: _/usr/share/doc/acceld/PROTOCOL.md_.
