@@ -14,6 +14,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "common/regular_file.h"
+
 namespace acceld::calib {
 namespace {
 
@@ -64,30 +66,38 @@ void split(std::string_view line, char delimiter, std::vector<std::string_view>&
     }
 }
 
+// ';' first: a file separated by ';' (a spreadsheet's export in much of Europe) writes its decimals
+// with ',', "0,12;-0,03;9,81".
 char guess_delimiter(std::string_view line)
 {
-    for (char d : { ',', ';', '\t' })
+    for (char d : { ';', ',', '\t' })
         if (line.find(d) != std::string_view::npos)
             return d;
     return ' ';
 }
 
-std::optional<double> to_number(std::string_view field)
+std::optional<double> to_number(std::string_view field, bool decimal_comma = false)
 {
     field = trim(field);
     if (!field.empty() && field.front() == '+')
         field.remove_prefix(1);
     double value = 0;
+    char buf[64];
+    if (decimal_comma && field.find(',') != std::string_view::npos && field.size() < sizeof buf) {
+        std::copy(field.begin(), field.end(), buf);
+        std::replace(buf, buf + field.size(), ',', '.');
+        field = std::string_view(buf, field.size());
+    }
     const auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), value);
     if (ec != std::errc() || end != field.data() + field.size() || field.empty())
         return std::nullopt;
     return value;
 }
 
-bool looks_numeric(const std::vector<std::string_view>& fields)
+bool looks_numeric(const std::vector<std::string_view>& fields, bool decimal_comma)
 {
-    return !fields.empty() && std::all_of(fields.begin(), fields.end(), [](std::string_view f) {
-        return to_number(f).has_value() || lower(trim(f)) == "nan" || lower(trim(f)) == "inf"
+    return !fields.empty() && std::all_of(fields.begin(), fields.end(), [&](std::string_view f) {
+        return to_number(f, decimal_comma).has_value() || lower(trim(f)) == "nan" || lower(trim(f)) == "inf"
             || lower(trim(f)) == "-inf";
     });
 }
@@ -125,6 +135,20 @@ int column_role(std::string_view raw, std::string& unit)
             return 1 + (axis - 'x');
     }
     return -1;
+}
+
+const char* delimiter_name(char d)
+{
+    switch (d) {
+    case ',':
+        return "commas";
+    case ';':
+        return "semicolons";
+    case '\t':
+        return "tabs";
+    default:
+        return "blanks";
+    }
 }
 
 Error line_error(std::string_view source, size_t line_no, const std::string& what)
@@ -169,6 +193,7 @@ Result<Recording> parse_recording(std::string_view text, std::string_view source
 
     std::array<int, 4> column { -1, -1, -1, -1 }; // field index of t, x, y, z
     char delimiter = ' ';
+    bool decimal_comma = false;
     bool layout_known = false;
     size_t needed_fields = 0;
     std::vector<std::string_view> fields;
@@ -192,8 +217,9 @@ Result<Recording> parse_recording(std::string_view text, std::string_view source
 
         if (!layout_known) {
             delimiter = guess_delimiter(content);
+            decimal_comma = delimiter == ';';
             split(content, delimiter, fields);
-            if (looks_numeric(fields)) {
+            if (looks_numeric(fields, decimal_comma)) {
                 if (fields.size() == 4)
                     column = { 0, 1, 2, 3 };
                 else if (fields.size() == 3)
@@ -219,8 +245,12 @@ Result<Recording> parse_recording(std::string_view text, std::string_view source
                 }
                 if (column[1] < 0 || column[2] < 0 || column[3] < 0)
                     return line_error(source, line_no,
-                        "header must name the x, y and z columns (e.g. \"t,x,y,z\" or \"ax,ay,az\"); found \""
-                            + std::string(content) + "\"");
+                        "the first line is neither 3 or 4 numbers nor a header naming the x, y and z columns "
+                        "(e.g. \"t,x,y,z\" or \"ax,ay,az\"); found "
+                            + quoted_excerpt(content) + ", " + std::to_string(fields.size()) + " field"
+                            + (fields.size() == 1 ? "" : "s") + " separated by " + delimiter_name(delimiter)
+                            + ", first "
+                            + quoted_excerpt(fields.empty() ? std::string_view() : fields.front(), 20));
                 if (!unit.empty())
                     rec.units = parse_units(unit);
                 layout_known = true;
@@ -241,14 +271,14 @@ Result<Recording> parse_recording(std::string_view text, std::string_view source
             if (column[role] < 0)
                 continue;
             const std::string_view f = fields[static_cast<size_t>(column[role])];
-            const auto number = to_number(f);
+            const auto number = to_number(f, decimal_comma);
             if (!number)
                 return line_error(source, line_no,
-                    std::string("column ") + kRoleNames[role] + ": \"" + std::string(f)
-                        + "\" is not a number");
+                    std::string("column ") + kRoleNames[role] + ": " + quoted_excerpt(f)
+                        + " is not a number");
             if (!std::isfinite(*number))
                 return line_error(source, line_no,
-                    std::string("column ") + kRoleNames[role] + ": not a finite number (" + std::string(f)
+                    std::string("column ") + kRoleNames[role] + ": not a finite number (" + quoted_excerpt(f)
                         + ")");
             v[role] = *number;
         }
@@ -266,25 +296,15 @@ Result<Recording> parse_recording(std::string_view text, std::string_view source
 
 Result<Recording> load_recording(const std::string& path)
 {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0)
-        return Error::from_errno(errno, "opening " + path);
-    struct Closer {
-        int fd;
-        ~Closer() { ::close(fd); }
-    } closer { fd };
-    struct stat st { };
-    if (::fstat(fd, &st) != 0)
-        return Error::from_errno(errno, "reading " + path);
-    if (!S_ISREG(st.st_mode))
-        return Error(EINVAL, path + ": not a regular file");
-    if (static_cast<size_t>(st.st_size) > kMaxFileBytes)
-        return Error(EFBIG, path + ": larger than 1 GiB, refused");
-    if (st.st_size == 0)
+    // Non-blocking and regular files only: `fit --input FIFO` or `--replay /dev/zero` is refused, not hung.
+    auto file = RegularFile::open(path, kMaxFileBytes);
+    if (!file)
+        return file.error();
+    if (file->size() == 0)
         return Error(EINVAL, path + ": empty file");
     // Mapped rather than read: no zero-fill and no copy of a file that is parsed once.
-    const auto size = static_cast<size_t>(st.st_size);
-    void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+    const size_t size = file->size();
+    void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, file->fd(), 0);
     if (map == MAP_FAILED)
         return Error::from_errno(errno, "mapping " + path);
     struct Unmapper {

@@ -1,4 +1,5 @@
-# Vocabulary shared by every component: errors as values and the injected clock.
-add_library(acceld_common INTERFACE)
-target_include_directories(acceld_common INTERFACE ${PROJECT_SOURCE_DIR})
-target_compile_features(acceld_common INTERFACE cxx_std_20)
+# Vocabulary shared by every component: errors as values, the injected clock, and opening the files a
+# user names.
+add_library(acceld_common STATIC regular_file.cpp)
+target_include_directories(acceld_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_features(acceld_common PUBLIC cxx_std_20)

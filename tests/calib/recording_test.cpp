@@ -1,5 +1,7 @@
 // Recording loader: layouts, header names, units hints and the errors for bad input.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "calib/recording.h"
 
@@ -68,6 +70,68 @@ TEST(Recording, RefusesHeadersWithoutAxesAndTimeGoingBackwards)
     ASSERT_FALSE(back.ok());
     EXPECT_NE(back.error().message().find("backwards"), std::string::npos);
     EXPECT_FALSE(parse_recording("# only a comment\n", "m.txt").ok());
+}
+
+TEST(Recording, SemicolonSeparatedFilesWithDecimalCommasAreRead)
+{
+    // A spreadsheet's export in much of Europe: ';' between fields, ',' in numbers, no header. Before
+    // the fix: "header must name the x, y and z columns".
+    auto r = parse_recording("0,00;0,02;-0,01;0,99\n0,01;0,03;-0,02;1,01\n", "eu.csv");
+    ASSERT_TRUE(r.ok()) << r.error().message();
+    ASSERT_EQ(r->size(), 2u);
+    EXPECT_TRUE(r->has_time());
+    EXPECT_DOUBLE_EQ(r->t[1], 0.01);
+    EXPECT_DOUBLE_EQ(r->h[1].z(), 1.01);
+    auto xyz = parse_recording("12;-3;250\n13;-4;251\n", "plain.csv");
+    ASSERT_TRUE(xyz.ok()) << xyz.error().message();
+    EXPECT_EQ(xyz->h[0], Eigen::Vector3d(12, -3, 250));
+}
+
+TEST(Recording, AFirstLineThatIsNeitherNumbersNorAHeaderSaysWhatItSaw)
+{
+    auto r = parse_recording("12|-3|250\n", "pipes.csv");
+    ASSERT_FALSE(r.ok());
+    const std::string m = r.error().message();
+    EXPECT_NE(m.find("neither 3 or 4 numbers nor a header"), std::string::npos) << m;
+    EXPECT_NE(m.find("\"12|-3|250\""), std::string::npos) << m;
+    EXPECT_NE(m.find("1 field separated by blanks"), std::string::npos) << m;
+    auto semi = parse_recording("a;b;c\n1;2;3\n", "semi.csv");
+    ASSERT_FALSE(semi.ok());
+    EXPECT_NE(semi.error().message().find("3 fields separated by semicolons"), std::string::npos)
+        << semi.error().message();
+}
+
+TEST(Recording, ErrorsCutALongLine)
+{
+    const std::string huge(20u << 20, '7');
+    for (const std::string& text : { "x,y,z\n1,2," + huge + "q\n", huge + "q,y,z\n1,2,3\n" }) {
+        auto r = parse_recording(text, "long.csv");
+        ASSERT_FALSE(r.ok());
+        // Before the fix the whole 20 MB line was in the message.
+        EXPECT_LT(r.error().message().size(), 400u) << r.error().message().substr(0, 400);
+        EXPECT_NE(r.error().message().find("bytes)"), std::string::npos)
+            << r.error().message().substr(0, 400);
+    }
+}
+
+TEST(Recording, AFifoOrADeviceIsRefusedWithoutBlocking)
+{
+    char tmpl[] = "/tmp/acceld-recording-test-XXXXXX";
+    ASSERT_NE(::mkdtemp(tmpl), nullptr);
+    const std::string fifo = std::string(tmpl) + "/fifo.csv";
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    // Before the fix `fit --input FIFO` and `--replay FIFO` waited in open(2) for a writer.
+    auto r = load_recording(fifo);
+    ::unlink(fifo.c_str());
+    ::rmdir(tmpl);
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error().message().find("a FIFO"), std::string::npos) << r.error().message();
+    auto zero = load_recording("/dev/zero");
+    ASSERT_FALSE(zero.ok());
+    EXPECT_NE(zero.error().message().find("character device"), std::string::npos) << zero.error().message();
+    auto dir = load_recording("/tmp");
+    ASSERT_FALSE(dir.ok());
+    EXPECT_EQ(dir.error().code(), EISDIR);
 }
 
 TEST(Recording, MissingFileIsENOENT)

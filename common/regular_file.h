@@ -1,0 +1,53 @@
+// Files named by a user (configuration, calibration, recordings): opened without blocking, so that a
+// FIFO or a device in their place never hangs the caller, accepted only when regular, and size-bounded.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+
+#include "common/status.h"
+
+namespace acceld {
+
+// An open regular file and its size at opening.
+class RegularFile {
+public:
+    // Opens `path` read-only and non-blocking, then refuses anything but a regular file (EISDIR for a
+    // directory, EINVAL for a FIFO, socket or device) and a file larger than `max_bytes` (EFBIG).
+    // Errors from open(2) keep their errno (ENOENT, EACCES, EMFILE...).
+    static Result<RegularFile> open(const std::string& path, size_t max_bytes);
+
+    RegularFile(RegularFile&& other) noexcept;
+    RegularFile& operator=(RegularFile&& other) noexcept;
+    RegularFile(const RegularFile&) = delete;
+    RegularFile& operator=(const RegularFile&) = delete;
+    ~RegularFile();
+
+    int fd() const { return fd_; }
+    size_t size() const { return size_; }
+
+    // The whole content, at most the bound given to open() (a file that grew past it is refused; a
+    // file whose size reads 0, as in /proc, is read to its end).
+    Result<std::string> read_all();
+
+private:
+    RegularFile(int fd, size_t size, size_t max_bytes, std::string path);
+
+    int fd_ = -1;
+    size_t size_ = 0;
+    size_t max_bytes_ = 0;
+    std::string path_;
+};
+
+// RegularFile::open then read_all.
+Result<std::string> read_regular_file(const std::string& path, size_t max_bytes);
+
+// What a path names, in words for an error message: "a directory", "a FIFO", "a character device"...
+std::string describe_file_type(unsigned mode);
+
+// `text` quoted for an error message, cut to `max_chars` with the size left out said:
+// "\"abc...\" (20971520 bytes)". Input from a user may be megabytes on one line.
+std::string quoted_excerpt(std::string_view text, size_t max_chars = 60);
+
+} // namespace acceld
