@@ -15,6 +15,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "common/regular_file.h"
+
 namespace acceld::calib {
 namespace {
 
@@ -162,7 +164,11 @@ Result<CoefficientsFile> parse_coefficients(std::string_view text, std::string_v
     try {
         j = json::parse(text);
     } catch (const json::exception& e) {
-        return Error(EINVAL, std::string(source) + ": not valid JSON (" + e.what() + ")");
+        // nlohmann quotes the token it stopped at, which may be megabytes long.
+        std::string why = e.what();
+        if (why.size() > 200)
+            why = why.substr(0, 200) + "...";
+        return Error(EINVAL, std::string(source) + ": not valid JSON (" + why + ")");
     }
     if (!j.is_object())
         return bad(source, "(top level)", "expected an object");
@@ -200,8 +206,8 @@ Result<CoefficientsFile> parse_coefficients(std::string_view text, std::string_v
     if (!format)
         return format.error();
     if (*format != kCoefficientsFormat)
-        return bad(
-            source, "format", "\"" + *format + "\" is not \"" + std::string(kCoefficientsFormat) + "\"");
+        return bad(source, "format",
+            quoted_excerpt(*format) + " is not \"" + std::string(kCoefficientsFormat) + "\"");
     auto version = int_field(j, "", "version", 0, 1'000'000);
     if (!version)
         return version.error();
@@ -253,13 +259,18 @@ Result<CoefficientsFile> parse_coefficients(std::string_view text, std::string_v
         return lsb_v.error();
     if (!(*lsb_v > 0))
         return bad(source, "sensor.lsb_per_g", "must be positive");
+    if (!(*lsb_v >= kMinLsbPerG && *lsb_v <= kMaxLsbPerG))
+        return bad(source, "sensor.lsb_per_g",
+            std::to_string(*lsb_v) + " out of range [" + std::to_string(kMinLsbPerG) + ", "
+                + std::to_string(kMaxLsbPerG) + "]");
     f.sensor.lsb_per_g = *lsb_v;
 
     auto created = string_field(j, "", "created");
     if (!created)
         return created.error();
     if (!is_iso8601_time(*created))
-        return bad(source, "created", "\"" + *created + "\" is not an ISO-8601 time (2026-12-14T01:44:03Z)");
+        return bad(
+            source, "created", quoted_excerpt(*created) + " is not an ISO-8601 time (2026-12-14T01:44:03Z)");
     f.created = *created;
     auto method = string_field(j, "", "method");
     if (!method)
@@ -286,7 +297,7 @@ Result<CoefficientsFile> parse_coefficients(std::string_view text, std::string_v
     if (!units)
         return units.error();
     if (*units != "counts" && *units != "g" && *units != "m/s^2")
-        return bad(source, "units", "\"" + *units + "\" is not one of counts, g, m/s^2");
+        return bad(source, "units", quoted_excerpt(*units) + " is not one of counts, g, m/s^2");
     f.units = *units;
 
     auto matrix = member(j, source, "", "matrix");
@@ -323,39 +334,106 @@ Result<CoefficientsFile> parse_coefficients(std::string_view text, std::string_v
         return bad(source, "matrix",
             "singular or ill-conditioned (condition number " + std::to_string(cond) + ", at most "
                 + std::to_string(static_cast<int>(kMaxMatrixCondition)) + "): recalibrate");
+    // Finite is not enough: K = 1e45 is well conditioned and turns every reading into an overflow. An
+    // ADXL345's sensitivity is within 10 % of nominal, so K's mean scale, in g per unit of h, is within
+    // a factor of kMaxScaleFactor of 1/lsb_per_g (counts), 1 (g) or 1/9.80665 (m/s^2).
+    const double nominal
+        = f.units == "counts" ? 1.0 / f.sensor.lsb_per_g : (f.units == "g" ? 1.0 : 1.0 / 9.80665);
+    const double scale = sv.mean();
+    if (!(scale >= nominal / kMaxScaleFactor && scale <= nominal * kMaxScaleFactor))
+        return bad(source, "matrix",
+            "scale " + std::to_string(scale) + " g per unit is not within a factor of "
+                + std::to_string(static_cast<int>(kMaxScaleFactor)) + " of the nominal "
+                + std::to_string(nominal) + " for units " + f.units + ": recalibrate");
+    for (int i = 0; i < 3; ++i) {
+        if (!(std::abs(f.coefficients.b(i)) * nominal <= kMaxBiasG))
+            return bad(source, "bias[" + std::to_string(i) + "]",
+                std::to_string(f.coefficients.b(i)) + " is more than "
+                    + std::to_string(static_cast<int>(kMaxBiasG)) + " g away from zero: recalibrate");
+    }
     return f;
 }
 
-Status save_coefficients(const std::string& path, const CoefficientsFile& file)
+namespace {
+
+// Temporaries are named ".<file>.acceld-save-XXXXXX": a name no user gives a file, so that cleaning up
+// after a killed save never removes "calibration.json.backup" or "calibration.json.2024q1".
+constexpr std::string_view kTemporaryTag = ".acceld-save-";
+
+std::string directory_of(const std::string& path)
 {
-    const std::string text = to_json_text(file);
     const size_t slash = path.rfind('/');
-    const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
-    std::string tmp = path + ".XXXXXX";
-    Fd fd(::mkstemp(tmp.data()));
-    if (fd.get() < 0)
-        return Error::from_errno(errno, "creating a temporary file for " + path);
-    auto fail = [&](int err, const std::string& what) {
-        ::unlink(tmp.c_str());
-        return Error::from_errno(err, what);
-    };
-    if (::fchmod(fd.get(), 0644) != 0)
-        return fail(errno, "setting the mode of " + tmp);
+    return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+}
+
+std::string temporary_prefix(const std::string& path)
+{
+    const size_t slash = path.rfind('/');
+    const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+    const std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
+    return dir + "." + name + std::string(kTemporaryTag);
+}
+
+Status write_all(int fd, const std::string& text, const std::string& what)
+{
     size_t done = 0;
     while (done < text.size()) {
-        const ssize_t n = ::write(fd.get(), text.data() + done, text.size() - done);
+        const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
         if (n < 0 && errno == EINTR)
             continue;
         if (n < 0)
-            return fail(errno, "writing " + tmp);
+            return Error::from_errno(errno, "writing " + what);
         done += static_cast<size_t>(n);
     }
-    if (::fsync(fd.get()) != 0)
-        return fail(errno, "syncing " + tmp);
+    return {};
+}
+
+// Writes to what `path` already is (a pipe, a terminal, /dev/stdout) without replacing it.
+Status write_in_place(const std::string& path, const std::string& text)
+{
+    // O_NONBLOCK for the open only: a FIFO nobody reads gives ENXIO instead of a hang.
+    Fd fd(::open(path.c_str(), O_WRONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC));
+    if (fd.get() < 0) {
+        if (errno == ENXIO)
+            return Error(ENXIO, path + ": a FIFO that nobody reads");
+        return Error::from_errno(errno, "opening " + path);
+    }
+    struct stat st { };
+    if (::fstat(fd.get(), &st) != 0)
+        return Error::from_errno(errno, "writing " + path);
+    if (S_ISREG(st.st_mode) || S_ISDIR(st.st_mode) || S_ISBLK(st.st_mode))
+        return Error(EINVAL, path + ": changed while being written, not written");
+    const int flags = ::fcntl(fd.get(), F_GETFL);
+    if (flags < 0 || ::fcntl(fd.get(), F_SETFL, flags & ~O_NONBLOCK) != 0)
+        return Error::from_errno(errno, "writing " + path);
+    if (auto s = write_all(fd.get(), text, path); !s)
+        return s;
     if (::close(fd.release()) != 0)
-        return fail(errno, "closing " + tmp);
+        return Error::from_errno(errno, "closing " + path);
+    return {};
+}
+
+Status save_atomically(const std::string& path, const std::string& text)
+{
+    const std::string dir = directory_of(path);
+    std::string tmp = temporary_prefix(path) + "XXXXXX";
+    Fd fd(::mkstemp(tmp.data()));
+    if (fd.get() < 0)
+        return Error::from_errno(errno, "creating a temporary file for " + path);
+    auto fail = [&](const Error& e) {
+        ::unlink(tmp.c_str());
+        return e;
+    };
+    if (::fchmod(fd.get(), 0644) != 0)
+        return fail(Error::from_errno(errno, "setting the mode of " + tmp));
+    if (auto s = write_all(fd.get(), text, tmp); !s)
+        return fail(s.error());
+    if (::fsync(fd.get()) != 0)
+        return fail(Error::from_errno(errno, "syncing " + tmp));
+    if (::close(fd.release()) != 0)
+        return fail(Error::from_errno(errno, "closing " + tmp));
     if (::rename(tmp.c_str(), path.c_str()) != 0)
-        return fail(errno, "renaming " + tmp + " to " + path);
+        return fail(Error::from_errno(errno, "renaming " + tmp + " to " + path));
     Fd dfd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
     if (dfd.get() < 0)
         return Error::from_errno(errno, "opening directory " + dir);
@@ -364,11 +442,42 @@ Status save_coefficients(const std::string& path, const CoefficientsFile& file)
     return {};
 }
 
+} // namespace
+
+Status save_coefficients(const std::string& path, const CoefficientsFile& file, SaveTarget target)
+{
+    const std::string text = to_json_text(file);
+    struct stat link { };
+    if (::lstat(path.c_str(), &link) != 0) {
+        if (errno != ENOENT)
+            return Error::from_errno(errno, "looking at " + path);
+        return save_atomically(path, text); // absent: created whole or not at all
+    }
+    if (S_ISREG(link.st_mode))
+        return save_atomically(path, text);
+    struct stat st { };
+    if (::stat(path.c_str(), &st) != 0)
+        return Error::from_errno(errno, path + ": a symbolic link to nothing, not written");
+    if (S_ISREG(st.st_mode)) {
+        // A link to a file: replace the file it names and keep the link.
+        char* real = ::realpath(path.c_str(), nullptr);
+        if (real == nullptr)
+            return Error::from_errno(errno, "resolving " + path);
+        const std::string target_path = real;
+        std::free(real);
+        return save_atomically(target_path, text);
+    }
+    if (target == SaveTarget::kRegularFileOnly || S_ISDIR(st.st_mode) || S_ISBLK(st.st_mode))
+        return Error(
+            EINVAL, path + ": " + describe_file_type(st.st_mode) + ", not a regular file: not written");
+    return write_in_place(path, text);
+}
+
 int remove_interrupted_saves(const std::string& path)
 {
     const std::filesystem::path file(path);
     const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : ".";
-    const std::string prefix = file.filename().string() + ".";
+    const std::string prefix = std::filesystem::path(temporary_prefix(path)).filename().string();
     std::error_code ec;
     int removed = 0;
     for (auto it = std::filesystem::directory_iterator(dir, ec);
@@ -386,30 +495,10 @@ int remove_interrupted_saves(const std::string& path)
 
 Result<CoefficientsFile> load_coefficients(const std::string& path)
 {
-    Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
-    if (fd.get() < 0)
-        return Error::from_errno(errno, "opening " + path);
-    struct stat st { };
-    if (::fstat(fd.get(), &st) != 0)
-        return Error::from_errno(errno, "reading " + path);
-    if (!S_ISREG(st.st_mode))
-        return Error(EINVAL, path + ": not a regular file");
-    if (static_cast<size_t>(st.st_size) > kMaxCoefficientsBytes)
-        return Error(EFBIG, path + ": larger than 1 MiB, not a coefficient file");
-    std::string text(static_cast<size_t>(st.st_size), '\0');
-    size_t done = 0;
-    while (done < text.size()) {
-        const ssize_t n = ::read(fd.get(), text.data() + done, text.size() - done);
-        if (n < 0 && errno == EINTR)
-            continue;
-        if (n < 0)
-            return Error::from_errno(errno, "reading " + path);
-        if (n == 0)
-            break;
-        done += static_cast<size_t>(n);
-    }
-    text.resize(done);
-    return parse_coefficients(text, path);
+    auto text = read_regular_file(path, kMaxCoefficientsBytes);
+    if (!text)
+        return text.error();
+    return parse_coefficients(*text, path);
 }
 
 } // namespace acceld::calib

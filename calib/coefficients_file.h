@@ -15,6 +15,12 @@ inline constexpr std::string_view kCoefficientsFormat = "acceld-calibration";
 inline constexpr int kCoefficientsVersion = 1;
 inline constexpr size_t kMaxCoefficientsBytes = 1u << 20;
 inline constexpr double kMaxMatrixCondition = 100.0; // a usable K is a scale times a near-identity
+// What an ADXL345 can need: its sensitivity is within 10 % of nominal, its zero-g offset within 0.25 g;
+// raw counts may come offset by 32768 (unsigned logs), 128 g at 256 LSB/g. Past these a file is damaged.
+inline constexpr double kMaxScaleFactor = 2.0; // K's mean scale within this factor of nominal
+inline constexpr double kMaxBiasG = 256.0; // |b| in g at the nominal scale
+inline constexpr double kMinLsbPerG = 0.01;
+inline constexpr double kMaxLsbPerG = 1e6;
 
 // Which sensor the coefficients belong to, so that a file is never applied to another part or range.
 struct SensorIdentity {
@@ -43,18 +49,30 @@ std::string iso8601_utc(int64_t unix_seconds);
 std::string to_json_text(const CoefficientsFile& file);
 
 // Strict: every field present with its type, no unknown field, finite numbers, K's condition number at
-// most kMaxMatrixCondition, known units. Errors name the field: "matrix[1][2]: not a finite number".
+// most kMaxMatrixCondition, K's scale and b within what an ADXL345 can need, known units. Errors name the
+// field: "matrix[1][2]: not a finite number".
 Result<CoefficientsFile> parse_coefficients(std::string_view text, std::string_view source);
 
-// Writes a temporary file in the same directory, fsyncs it, renames it over `path` and fsyncs the
-// directory: a crash leaves either the old file or the new one, never a mixture.
-Status save_coefficients(const std::string& path, const CoefficientsFile& file);
+enum class SaveTarget {
+    kAnyFile, // a pipe, terminal or device at `path` (/dev/stdout) is written in place
+    kRegularFileOnly, // such a path is refused (the daemon's own state file)
+};
 
-// Removes the temporary files (`path` + "." + six mkstemp characters) that saves killed before their
-// rename left beside `path`; returns how many. Call it only while no save to `path` runs.
+// Absent or a regular file: writes a temporary file in the same directory, fsyncs it, renames it over
+// `path` and fsyncs the directory, so a crash leaves either the old file or the new one. A symbolic link
+// to a regular file: the same on the file it names, the link kept. Anything else (a FIFO, a terminal,
+// /dev/stdout) is never renamed over: written in place (kAnyFile) or refused (kRegularFileOnly); a FIFO
+// nobody reads is refused at once instead of blocking.
+Status save_coefficients(
+    const std::string& path, const CoefficientsFile& file, SaveTarget target = SaveTarget::kAnyFile);
+
+// Removes the temporary files (".<name>.acceld-save-" + six mkstemp characters, a name only saves use)
+// that saves killed before their rename left beside `path`; returns how many. Call it only while no save
+// to `path` runs.
 int remove_interrupted_saves(const std::string& path);
 
-// Refuses files larger than kMaxCoefficientsBytes; a missing file gives ENOENT.
+// Refuses files larger than kMaxCoefficientsBytes (EFBIG) and anything but a regular file, opened without
+// blocking (a FIFO gives EINVAL); a missing file gives ENOENT. Errors of parse_coefficients are EINVAL.
 Result<CoefficientsFile> load_coefficients(const std::string& path);
 
 } // namespace acceld::calib

@@ -3,8 +3,11 @@
 #include <filesystem>
 #include <fstream>
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "calib/coefficients_file.h"
 
@@ -107,24 +110,94 @@ TEST_F(CoefficientsFileTest, SaveReplacesAtomicallyAndLeavesNoTemporaryFile)
 TEST_F(CoefficientsFileTest, TemporariesOfInterruptedSavesAreRemovedAndNothingElse)
 {
     ASSERT_TRUE(save_coefficients(path("calibration.json"), example()).ok());
-    const char* temporaries[] = { "calibration.json.a1B2c3", "calibration.json.ZZZZZZ" };
+    const char* temporaries[]
+        = { ".calibration.json.acceld-save-a1B2c3", ".calibration.json.acceld-save-ZZZZZZ" };
+    // A user's own copies: before the fix every "calibration.json." + six characters was deleted.
     const char* kept[] = { "calibration.json", "calibration.json.corrupt-20261214T050000Z",
-        "calibration.json.12345", "calibration.json.abc-ef", "other.json.a1B2c3", "calibration.jsonXa1B2c3" };
+        "calibration.json.12345", "calibration.json.abc-ef", "other.json.a1B2c3", "calibration.jsonXa1B2c3",
+        "calibration.json.backup", "calibration.json.before", "calibration.json.2024q1",
+        "calibration.json.a1B2c3", ".other.json.acceld-save-a1B2c3", ".calibration.json.acceld-save-a1B2c" };
     for (const char* name : temporaries)
         std::ofstream(path(name)) << "{\"half\":";
     for (const char* name : kept)
         if (!std::filesystem::exists(path(name)))
             std::ofstream(path(name)) << "x";
-    std::filesystem::create_directory(path("calibration.json.dir123")); // not a file: left alone
+    std::filesystem::create_directory(path(".calibration.json.acceld-save-dir123")); // not a file: left alone
     EXPECT_EQ(remove_interrupted_saves(path("calibration.json")), 2);
     for (const char* name : temporaries)
         EXPECT_FALSE(std::filesystem::exists(path(name))) << name;
     for (const char* name : kept)
         EXPECT_TRUE(std::filesystem::exists(path(name))) << name;
-    EXPECT_TRUE(std::filesystem::is_directory(path("calibration.json.dir123")));
+    EXPECT_TRUE(std::filesystem::is_directory(path(".calibration.json.acceld-save-dir123")));
     EXPECT_TRUE(load_coefficients(path("calibration.json")).ok());
     EXPECT_EQ(remove_interrupted_saves(path("calibration.json")), 0);
     EXPECT_EQ(remove_interrupted_saves(path("missing-dir/calibration.json")), 0);
+}
+
+TEST_F(CoefficientsFileTest, APipeBehindASymlinkIsWrittenInPlaceNotRenamedOver)
+{
+    // What `accelctl calibration export /dev/stdout | ...` meets: a link to a pipe.
+    int pipe_fds[2];
+    ASSERT_EQ(::pipe(pipe_fds), 0);
+    ASSERT_EQ(::fcntl(pipe_fds[0], F_SETPIPE_SZ, 1 << 20) >= 0, true);
+    const std::string link = path("stdout");
+    ASSERT_EQ(::symlink(("/proc/self/fd/" + std::to_string(pipe_fds[1])).c_str(), link.c_str()), 0);
+    ASSERT_TRUE(save_coefficients(link, example()).ok());
+    ::close(pipe_fds[1]);
+    std::string got;
+    char buf[4096];
+    for (ssize_t n; (n = ::read(pipe_fds[0], buf, sizeof buf)) > 0;)
+        got.append(buf, static_cast<size_t>(n));
+    ::close(pipe_fds[0]);
+    EXPECT_EQ(got, to_json_text(example()));
+    // Before the fix the link was replaced by a regular file.
+    struct stat st { };
+    ASSERT_EQ(::lstat(link.c_str(), &st), 0);
+    EXPECT_TRUE(S_ISLNK(st.st_mode));
+}
+
+TEST_F(CoefficientsFileTest, AFifoNobodyReadsIsRefusedAtOnceAndKept)
+{
+    const std::string fifo = path("fifo");
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    auto s = save_coefficients(fifo, example());
+    ASSERT_FALSE(s.ok());
+    EXPECT_NE(s.error().message().find("nobody reads"), std::string::npos) << s.error().message();
+    struct stat st { };
+    ASSERT_EQ(::lstat(fifo.c_str(), &st), 0);
+    EXPECT_TRUE(S_ISFIFO(st.st_mode));
+    // The daemon's own file is never written into anything but a regular file.
+    auto refused = save_coefficients(fifo, example(), SaveTarget::kRegularFileOnly);
+    ASSERT_FALSE(refused.ok());
+    EXPECT_NE(refused.error().message().find("a FIFO, not a regular file"), std::string::npos);
+    ASSERT_EQ(::lstat(fifo.c_str(), &st), 0);
+    EXPECT_TRUE(S_ISFIFO(st.st_mode));
+}
+
+TEST_F(CoefficientsFileTest, ALinkToAFileReplacesTheFileAndKeepsTheLink)
+{
+    ASSERT_TRUE(save_coefficients(path("real.json"), example()).ok());
+    ASSERT_EQ(::symlink("real.json", path("link.json").c_str()), 0);
+    auto f = example();
+    f.method = "pso";
+    ASSERT_TRUE(save_coefficients(path("link.json"), f).ok());
+    struct stat st { };
+    ASSERT_EQ(::lstat(path("link.json").c_str(), &st), 0);
+    EXPECT_TRUE(S_ISLNK(st.st_mode));
+    auto back = load_coefficients(path("real.json"));
+    ASSERT_TRUE(back.ok());
+    EXPECT_EQ(back->method, "pso");
+    EXPECT_FALSE(save_coefficients(dir_, f).ok()); // a directory
+}
+
+TEST_F(CoefficientsFileTest, AFifoIsNotOpenedBlocking)
+{
+    const std::string fifo = path("calibration.json");
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    // Before the fix the open waited for a writer for ever.
+    auto loaded = load_coefficients(fifo);
+    ASSERT_FALSE(loaded.ok());
+    EXPECT_NE(loaded.error().message().find("a FIFO"), std::string::npos) << loaded.error().message();
 }
 
 TEST_F(CoefficientsFileTest, MissingAndHugeFilesAreRefused)
@@ -207,6 +280,18 @@ TEST(CoefficientsFileParse, WrongFormatVersionUnitsAndValues)
     expect_error(edited([](auto& j) { j["created"] = "2026-13-40T01:44:03Z"; }), "created:");
     expect_error(edited([](auto& j) { j["residual_g"] = -1; }), "residual_g: negative");
     expect_error(edited([](auto& j) { j["sensor"]["lsb_per_g"] = 0; }), "sensor.lsb_per_g: must be positive");
+    // Finite and well conditioned, but no ADXL345 needs it: K = 1e45 made SAMPLE read "g":[,,].
+    expect_error(edited([](auto& j) {
+        j["matrix"] = { { 1e45, 0, 0 }, { 0, 1e45, 0 }, { 0, 0, 1e45 } };
+    }),
+        "matrix: scale");
+    expect_error(edited([](auto& j) {
+        j["matrix"] = { { 1e-45, 0, 0 }, { 0, 1e-45, 0 }, { 0, 0, 1e-45 } };
+    }),
+        "matrix: scale");
+    expect_error(edited([](auto& j) { j["bias"] = { 1e300, 0, 0 }; }), "bias[0]:");
+    expect_error(edited([](auto& j) { j["sensor"]["lsb_per_g"] = 1e300; }), "sensor.lsb_per_g:");
+    expect_error(edited([](auto& j) { j["format"] = std::string(100000, 'f'); }), "(100000 bytes)");
 }
 
 TEST(CoefficientsFileParse, AcceptsTheFileItWrites)

@@ -172,7 +172,8 @@ TEST(HardeningPersistence, HostileCalibrationFilesAtStartAreReportedKeptAsideAnd
         Daemon daemon(dir);
         ::mkdir(daemon.state_dir().c_str(), 0755);
         write_file(daemon.state_dir() + "/calibration.json", hostile.text);
-        write_file(daemon.state_dir() + "/calibration.json.Q7xk2P", "{\"method\":"); // a killed save's
+        write_file(
+            daemon.state_dir() + "/.calibration.json.acceld-save-Q7xk2P", "{\"method\":"); // a killed save's
         std::string error;
         ASSERT_TRUE(daemon.start(error)) << error;
 
