@@ -4,11 +4,14 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "common/regular_file.h"
 #include "daemon/log.h"
 
 namespace acceld::daemon {
@@ -62,35 +65,41 @@ calib::SensorIdentity CalibrationStore::to_calib_identity(const SensorIdentity& 
 
 std::string CalibrationStore::load(const SensorIdentity& sensor)
 {
-    active_.reset();
     // Loads happen at start and on SIGHUP, never during a save: what a killed save left is garbage.
     if (const int removed = calib::remove_interrupted_saves(path_); removed > 0)
         log::notice("removed " + std::to_string(removed) + " temporary file" + (removed == 1 ? "" : "s")
             + " left beside " + path_ + " by an interrupted save");
-    auto loaded = calib::load_coefficients(path_);
+    auto text = read_regular_file(path_, calib::kMaxCoefficientsBytes);
+    if (!text && text.error().code() == ENOENT) {
+        active_.reset();
+        load_report_ = "no calibration file (" + path_ + "): running uncalibrated";
+        return load_report_;
+    }
+    if (!text && text.error().code() != EFBIG) {
+        // Not read (out of descriptors, permissions, an I/O error, a FIFO or a directory in its place):
+        // nothing says the file is bad, so it stays where it is and what is in force stays in force.
+        load_report_ = "cannot read " + path_ + ": " + text.error().message()
+            + "; the file is left in place; "
+            + (active_
+                    ? "the calibration in force (" + active_->method + ", " + active_->created + ") is kept"
+                    : std::string("running uncalibrated"));
+        return load_report_;
+    }
+    auto loaded
+        = text ? calib::parse_coefficients(*text, path_) : Result<calib::CoefficientsFile>(text.error());
     if (!loaded) {
-        const int code = loaded.error().code();
-        if (code == ENOENT) {
-            load_report_ = "no calibration file (" + path_ + "): running uncalibrated";
-        } else if (code == EACCES || code == EPERM || code == EIO) {
-            load_report_
-                = "cannot read " + path_ + ": " + loaded.error().message() + ": running uncalibrated";
-        } else {
-            // Keep the bad file for inspection, out of the way of the next save.
-            char stamp[32];
-            const std::time_t now = std::time(nullptr);
-            std::tm tm {};
-            gmtime_r(&now, &tm);
-            std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &tm);
-            const std::string aside = path_ + ".corrupt-" + stamp;
-            const bool moved = std::rename(path_.c_str(), aside.c_str()) == 0;
-            load_report_ = "corrupt calibration file: " + loaded.error().message() + "; "
-                + (moved ? "kept as " + aside : "could not move it aside") + "; running uncalibrated";
-        }
+        // Read and not a coefficient file: kept for inspection, out of the way of the next save.
+        active_.reset();
+        std::string aside;
+        const bool moved = set_aside(aside);
+        load_report_ = "corrupt calibration file: " + loaded.error().message() + "; "
+            + (moved ? "kept as " + aside : "could not move it aside (" + aside + ")")
+            + "; running uncalibrated";
         return load_report_;
     }
     const std::string why = identity_mismatch(loaded->sensor, sensor);
     if (!why.empty()) {
+        active_.reset();
         load_report_ = "calibration " + path_ + " not applied: " + why + "; running uncalibrated";
         return load_report_;
     }
@@ -98,6 +107,38 @@ std::string CalibrationStore::load(const SensorIdentity& sensor)
     load_report_
         = "calibration loaded from " + path_ + " (" + active_->method + ", " + active_->created + ")";
     return load_report_;
+}
+
+bool CalibrationStore::set_aside(std::string& aside) const
+{
+    char stamp[32];
+    const std::time_t now = std::time(nullptr);
+    std::tm tm {};
+    gmtime_r(&now, &tm);
+    std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &tm);
+    // Never over an earlier one: two corrupt files in the same second get "-2", "-3"...
+    for (int n = 1; n < 1000; ++n) {
+        aside = path_ + ".corrupt-" + stamp + (n == 1 ? "" : "-" + std::to_string(n));
+        if (::renameat2(AT_FDCWD, path_.c_str(), AT_FDCWD, aside.c_str(), RENAME_NOREPLACE) == 0)
+            return true;
+        if (errno == EEXIST)
+            continue;
+        if (errno != EINVAL && errno != ENOSYS) {
+            aside = std::strerror(errno);
+            return false;
+        }
+        // A file system without RENAME_NOREPLACE: link() refuses an existing name too.
+        if (::link(path_.c_str(), aside.c_str()) == 0) {
+            ::unlink(path_.c_str());
+            return true;
+        }
+        if (errno != EEXIST) {
+            aside = std::strerror(errno);
+            return false;
+        }
+    }
+    aside = "no free name";
+    return false;
 }
 
 bool CalibrationStore::recheck(const SensorIdentity& sensor)
@@ -116,7 +157,7 @@ Status CalibrationStore::save_and_apply(const calib::CoefficientsFile& file)
 {
     if (::mkdir(state_dir_.c_str(), 0755) != 0 && errno != EEXIST)
         return Error::from_errno(errno, "creating the state directory " + state_dir_);
-    if (auto s = calib::save_coefficients(path_, file); !s)
+    if (auto s = calib::save_coefficients(path_, file, calib::SaveTarget::kRegularFileOnly); !s)
         return s.error().with_context("saving " + path_);
     active_ = file;
     load_report_ = "calibration saved to " + path_ + " (" + file.method + ", " + file.created + ")";
@@ -125,10 +166,26 @@ Status CalibrationStore::save_and_apply(const calib::CoefficientsFile& file)
 
 Status CalibrationStore::reset()
 {
+    // The file first: were memory changed and the file kept, the next start would bring it back.
+    if (::unlink(path_.c_str()) != 0 && errno != ENOENT)
+        return Error::from_errno(errno, "removing " + path_ + " (the calibration in force is unchanged)");
+    if (auto s = sync_directory(); !s)
+        log::warning(s.error().message());
     active_.reset();
     load_report_ = "calibration reset: running uncalibrated";
-    if (::unlink(path_.c_str()) != 0 && errno != ENOENT)
-        return Error::from_errno(errno, "removing " + path_);
+    return {};
+}
+
+Status CalibrationStore::sync_directory() const
+{
+    const int fd = ::open(state_dir_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd < 0)
+        return Error::from_errno(errno, "opening " + state_dir_);
+    const int rc = ::fsync(fd);
+    const int err = errno;
+    ::close(fd);
+    if (rc != 0)
+        return Error::from_errno(err, "syncing " + state_dir_);
     return {};
 }
 

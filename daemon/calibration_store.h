@@ -21,6 +21,9 @@ public:
 
     // Reads the file. Returns what happened in words (for the log and `status`); the coefficients
     // apply only when they were made on `sensor` (bus, address, range, resolution, and DEVID once known).
+    // Only a file that was read and is not a coefficient file is corrupt (set aside under a new name,
+    // "calibration.json.corrupt-<UTC time>[-n]"); one that could not be read (EMFILE, EACCES, a FIFO in
+    // its place) stays where it is, and the calibration in force stays in force.
     std::string load(const SensorIdentity& sensor);
 
     // Checks the applied calibration again now that the sensor's DEVID is known; false if it was
@@ -31,7 +34,7 @@ public:
 
     // Saves atomically, then applies.
     Status save_and_apply(const calib::CoefficientsFile& file);
-    // Removes the file and runs uncalibrated.
+    // Removes the file, then runs uncalibrated; when the file cannot be removed, nothing changes.
     Status reset();
 
     // The CALIBRATION object: coefficients in force with their provenance, or "calibrated": false.
@@ -42,6 +45,9 @@ public:
     static nlohmann::json file_json(const calib::CoefficientsFile& file);
 
 private:
+    bool set_aside(std::string& aside) const; // false: `aside` says why
+    Status sync_directory() const;
+
     std::string state_dir_;
     std::string path_;
     std::optional<calib::CoefficientsFile> active_;

@@ -2,6 +2,7 @@
 # accelctl) on a temporary socket and state directory with the simulated sensor.
 add_executable(daemon_tests
   calibration_session_test.cpp
+  calibration_store_test.cpp
   config_test.cpp
   end_to_end_test.cpp
   protocol_test.cpp
