@@ -3,17 +3,26 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <set>
-#include <sstream>
 #include <utility>
 #include <vector>
 
 #include <Eigen/LU>
 #include <toml++/toml.h>
 
+#include "calib/calibrator.h"
+#include "common/regular_file.h"
+
 namespace acceld::daemon {
 namespace {
+
+// A key or message from the file, short enough for an error line: a line may be megabytes long.
+std::string cut(std::string_view text, size_t max_chars = 60)
+{
+    if (text.size() <= max_chars)
+        return std::string(text);
+    return std::string(text.substr(0, max_chars)) + "... (" + std::to_string(text.size()) + " bytes)";
+}
 
 std::string at(std::string_view origin, const toml::source_region& where)
 {
@@ -54,8 +63,8 @@ public:
             return {};
         for (const auto& [k, v] : *table_) {
             if (!used_.count(std::string(k.str()))) {
-                return Error(EINVAL,
-                    at(origin_, k.source()) + ": " + prefix_ + std::string(k.str()) + ": unknown key");
+                return Error(
+                    EINVAL, at(origin_, k.source()) + ": " + prefix_ + cut(k.str()) + ": unknown key");
             }
         }
         return {};
@@ -139,7 +148,7 @@ Result<LogLevel> parse_log_level(std::string_view name)
     if (name == "debug")
         return LogLevel::kDebug;
     return Error(
-        EINVAL, "unknown log level \"" + std::string(name) + "\" (error, warning, notice, info, debug)");
+        EINVAL, "unknown log level " + quoted_excerpt(name) + " (error, warning, notice, info, debug)");
 }
 
 std::string_view log_level_name(LogLevel level)
@@ -194,8 +203,8 @@ Result<Eigen::Matrix3d> parse_mount_matrix(std::string_view text)
             const auto [end, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
             if (cell.empty() || ec != std::errc() || end != cell.data() + cell.size() || !std::isfinite(v)) {
                 return Error(EINVAL,
-                    "row " + std::to_string(r + 1) + ", column " + std::to_string(c + 1) + ": \""
-                        + std::string(cell) + "\" is not a number");
+                    "row " + std::to_string(r + 1) + ", column " + std::to_string(c + 1) + ": "
+                        + quoted_excerpt(cell) + " is not a number");
             }
             m(r, c++) = v;
             if (comma == std::string_view::npos)
@@ -263,7 +272,7 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
     try {
         root = toml::parse(text, origin);
     } catch (const toml::parse_error& e) {
-        return Error(EINVAL, at(origin, e.source()) + ": " + std::string(e.description()));
+        return Error(EINVAL, at(origin, e.source()) + ": " + cut(e.description(), 200));
     }
 
     Config cfg;
@@ -271,9 +280,9 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
         = { "sensor", "interrupt", "socket", "daemon", "calibration", "simulation" };
     for (const auto& [k, v] : root) {
         if (!kTables.count(std::string(k.str())))
-            return Error(EINVAL, at(origin, k.source()) + ": " + std::string(k.str()) + ": unknown key");
+            return Error(EINVAL, at(origin, k.source()) + ": " + cut(k.str()) + ": unknown key");
         if (!v.is_table())
-            return Error(EINVAL, at(origin, k.source()) + ": " + std::string(k.str()) + ": expected a table");
+            return Error(EINVAL, at(origin, k.source()) + ": " + cut(k.str()) + ": expected a table");
     }
     auto reader = [&](const char* name) {
         return TableReader(root[name].as_table(), std::string(name) + ".", origin);
@@ -422,8 +431,11 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
             return s.error();
         if (!(s = t.read("free_duration_s", c.free_duration_s, positive)))
             return s.error();
-        if (!(s = t.read("method", c.method,
-                  [](const std::string& v) { return v.empty() ? "must not be empty" : ""; })))
+        if (!(s = t.read("method", c.method, [](const std::string& v) {
+                return calib::parse_method(v)
+                    ? std::string()
+                    : quoted_excerpt(v) + " is not a method (auto, pso, pso12, six-position)";
+            })))
             return s.error();
         if (!(s = t.read("seed", seed, [](int64_t v) { return v >= 0 ? "" : "must not be negative"; })))
             return s.error();
@@ -449,14 +461,11 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
 
 Result<Config> load_config(const std::string& path)
 {
-    std::ifstream in(path, std::ios::binary);
-    if (!in)
-        return Error::from_errno(errno, "opening configuration " + path);
-    std::ostringstream text;
-    text << in.rdbuf();
-    if (in.bad())
-        return Error::from_errno(errno, "reading configuration " + path);
-    return parse_config(text.str(), path);
+    // Read without blocking and only from a regular file: a FIFO, a directory or /dev/zero is refused.
+    auto text = read_regular_file(path, kMaxConfigBytes);
+    if (!text)
+        return text.error().with_context("configuration");
+    return parse_config(*text, path);
 }
 
 } // namespace acceld::daemon

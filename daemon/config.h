@@ -24,7 +24,8 @@ struct SensorConfig {
     std::string mount_matrix = "1, 0, 0; 0, 1, 0; 0, 0, 1";
     Eigen::Matrix3d mount = Eigen::Matrix3d::Identity();
     double gravity = 9.80665; // m/s^2 per g, for the "ms2" field
-    int realtime_priority = 10; // SCHED_FIFO priority of the event loop when the FIFO's room needs it, 1..99; 0: never
+    int realtime_priority
+        = 10; // SCHED_FIFO priority of the event loop when the FIFO's room needs it, 1..99; 0: never
 };
 
 struct InterruptConfig {
@@ -73,7 +74,10 @@ struct Config {
 // Parses TOML text; `origin` names it in errors ("acceld.toml:12: sensor.range_g: ...").
 Result<Config> parse_config(std::string_view text, std::string_view origin);
 
-// Reads and parses the file at `path`.
+// A configuration is a few kilobytes; past this it is not one (a log, a recording, /dev/zero).
+inline constexpr size_t kMaxConfigBytes = 1u << 20;
+
+// Reads and parses the file at `path`: a regular file of at most kMaxConfigBytes.
 Result<Config> load_config(const std::string& path);
 
 // "x1, y1, z1; x2, y2, z2; x3, y3, z3" (iio's mount matrix): three rows of three numbers, accepted when

@@ -1,5 +1,9 @@
 // Configuration parsing: defaults, every key, and errors that name the key and the line.
+#include <filesystem>
+#include <fstream>
+
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include "daemon/config.h"
 
@@ -119,7 +123,72 @@ INSTANTIATE_TEST_SUITE_P(All, ConfigErrors,
             "[interrupt]\nchip = \"gpiochip0\"\n", "interrupt.chip and interrupt.line must be set together" },
         BadCase { "sensor = 1\n", "acceld.toml:1: sensor: expected a table" },
         BadCase { "[calibration]\nseed = -1\n", "acceld.toml:2: calibration.seed: must not be negative" },
-        BadCase { "[sensor]\n[d\xc3\xa9]\n", "acceld.toml:2: non-ASCII character" }));
+        BadCase { "[sensor]\n[d\xc3\xa9]\n", "acceld.toml:2: non-ASCII character" },
+        // Caught by the check, with the names it takes, not later as "unknown method".
+        BadCase { "[calibration]\nmethod = \"bogus\"\n",
+            "acceld.toml:2: calibration.method: \"bogus\" is not a method (auto, pso, pso12, six-position)" },
+        BadCase { "[calibration]\nmethod = \"\"\n", "calibration.method: \"\" is not a method" }));
+
+TEST(Config, ErrorsCutALongLine)
+{
+    const std::string huge(20u << 20, 'k');
+    for (const std::string& text : { "[sensor]\n" + huge + " = 1\n",
+             "[daemon]\nlog_level = \"" + huge + "\"\n", "[calibration]\nmethod = \"" + huge + "\"\n",
+             "[sensor]\nmount_matrix = \"" + huge + ",0,0;0,1,0;0,0,1\"\n" }) {
+        auto c = parse_config(text, "acceld.toml");
+        ASSERT_FALSE(c.ok());
+        EXPECT_LT(c.error().message().size(), 400u) << c.error().message().substr(0, 400);
+        EXPECT_NE(c.error().message().find("acceld.toml:2:"), std::string::npos)
+            << c.error().message().substr(0, 400);
+    }
+}
+
+class ConfigFile : public testing::Test {
+protected:
+    void SetUp() override
+    {
+        char tmpl[] = "/tmp/acceld-config-test-XXXXXX";
+        ASSERT_NE(::mkdtemp(tmpl), nullptr);
+        dir_ = tmpl;
+    }
+    void TearDown() override { std::filesystem::remove_all(dir_); }
+    std::string dir_;
+};
+
+TEST_F(ConfigFile, ADirectoryIsAnErrorNotTheDefaults)
+{
+    auto c = load_config(dir_);
+    ASSERT_FALSE(c.ok());
+    EXPECT_EQ(c.error().code(), EISDIR);
+    EXPECT_NE(c.error().message().find("a directory"), std::string::npos) << c.error().message();
+}
+
+TEST_F(ConfigFile, AFifoIsRefusedWithoutWaitingForAWriter)
+{
+    const std::string fifo = dir_ + "/acceld.toml";
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    // Before the fix the open blocked for ever (ctest's timeout ends it).
+    auto c = load_config(fifo);
+    ASSERT_FALSE(c.ok());
+    EXPECT_NE(c.error().message().find("a FIFO"), std::string::npos) << c.error().message();
+}
+
+TEST_F(ConfigFile, DevZeroAndHugeFilesAreRefused)
+{
+    auto zero = load_config("/dev/zero");
+    ASSERT_FALSE(zero.ok());
+    EXPECT_NE(zero.error().message().find("character device"), std::string::npos) << zero.error().message();
+    const std::string big = dir_ + "/big.toml";
+    {
+        std::ofstream out(big);
+        const std::string comment = "# " + std::string(1000, 'x') + "\n";
+        for (size_t i = 0; i < 2 * kMaxConfigBytes / comment.size(); ++i)
+            out << comment;
+    }
+    auto huge = load_config(big);
+    ASSERT_FALSE(huge.ok());
+    EXPECT_EQ(huge.error().code(), EFBIG);
+}
 
 TEST(MountMatrix, AcceptsSignedPermutationsAndRotations)
 {
