@@ -38,7 +38,10 @@ struct SocketConfig {
     std::string path = "/run/acceld/acceld.sock";
     std::string group; // group given the socket (chgrp); empty: leave as created
     unsigned mode = 0660;
-    std::string admin_group; // may calibrate and reset; empty: anyone who can connect
+    // Root and the members of this group may calibrate, cancel, reset and inject faults. A group that
+    // does not exist: root only. Empty, when set so on purpose (a single-user setup): anyone who can
+    // connect.
+    std::string admin_group = "acceld-admin";
     int max_clients = 64;
     size_t max_line_bytes = 4096;
     size_t client_queue_bytes = 256 * 1024;

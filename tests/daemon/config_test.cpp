@@ -143,6 +143,17 @@ TEST(Config, ErrorsCutALongLine)
     }
 }
 
+TEST(Config, AdministrationIsForTheAdminGroupByDefault)
+{
+    auto c = parse_config("", "acceld.toml");
+    ASSERT_TRUE(c.ok());
+    EXPECT_EQ(c->socket.admin_group, "acceld-admin");
+    // Everyone only when asked for.
+    auto open = parse_config("[socket]\nadmin_group = \"\"\n", "acceld.toml");
+    ASSERT_TRUE(open.ok());
+    EXPECT_EQ(open->socket.admin_group, "");
+}
+
 class ConfigFile : public testing::Test {
 protected:
     void SetUp() override
@@ -250,6 +261,7 @@ TEST(Config, ShippedFileHoldsTheDefaults)
     EXPECT_EQ(shipped->interrupt.pin, d.interrupt.pin);
     EXPECT_EQ(shipped->socket.path, d.socket.path);
     EXPECT_EQ(shipped->socket.mode, d.socket.mode);
+    EXPECT_EQ(shipped->socket.admin_group, d.socket.admin_group);
     EXPECT_EQ(shipped->socket.max_clients, d.socket.max_clients);
     EXPECT_EQ(shipped->socket.max_line_bytes, d.socket.max_line_bytes);
     EXPECT_EQ(shipped->socket.client_queue_bytes, d.socket.client_queue_bytes);

@@ -317,9 +317,11 @@ check "the journal says the watchdog fired" \
 check "after the watchdog restart acceld waits on INT1 again" wait_for_output 20 waits_on_int1
 
 note "restart and watchdog checked after $(elapsed) s"
-# Users for the access checks: one outside group acceld, one in it.
+# Users for the access checks: one outside group acceld, one in it, one also in acceld-admin (the
+# package's administrators' group, the built-in socket.admin_group).
 useradd --system --no-create-home --shell /usr/sbin/nologin outsider
 useradd --system --no-create-home --shell /usr/sbin/nologin --groups acceld reader
+useradd --system --no-create-home --shell /usr/sbin/nologin --groups acceld,acceld-admin administrator
 # A free-mode calibration while the player turns the sensor through the 6 faces and then 6 edges of a
 # box (181 = 256/sqrt(2)), each held 3.5 s after a 0.6 s turn: 49 s of poses in a 52 s session.
 poses=("256 0 0" "-256 0 0" "0 256 0" "0 -256 0" "0 0 256" "0 0 -256"
@@ -395,6 +397,21 @@ outsider_refused() {
 check "a user outside group acceld cannot connect" outsider_refused
 check "accelctl status as that user fails" bash -c '! runuser -u outsider -- accelctl status'
 check "a member of group acceld can read" runuser -u reader -- timeout 20 accelctl read --json
+check "the package created the group acceld-admin" getent group acceld-admin
+reader_refused_reset() { # reading is not administering: the calibration stays in force
+    local rc
+    runuser -u reader -- timeout 20 accelctl calibration reset
+    rc=$?
+    echo "exit $rc"
+    [ $rc -eq 77 ] && [ "$(timeout 10 accelctl calibration --json | jq .calibrated)" = true ]
+}
+check "a plain member of acceld is refused calibration_reset (exit 77) and the calibration stays" \
+    reader_refused_reset
+admin_may_reset() {
+    runuser -u administrator -- timeout 20 accelctl calibration reset &&
+        [ "$(timeout 10 accelctl calibration --json | jq .calibrated)" = false ]
+}
+check "a member of acceld-admin may reset the calibration" admin_may_reset
 
 kill "$player_pid" 2>/dev/null
 wait "$player_pid" 2>/dev/null

@@ -63,7 +63,7 @@ sysusers_out=$(systemd-sysusers --root="$sysroot" "$sysusers_file" 2>&1)
 if [ $? -ne 0 ] || grep -qi 'warn\|ignor\|fail' <<<"$sysusers_out"; then
   fail "systemd-sysusers said: $sysusers_out"
 fi
-for group in acceld i2c gpio; do
+for group in acceld acceld-admin i2c gpio; do
   grep -q "^$group:" "$sysroot/etc/group" || fail "sysusers created no group $group"
 done
 user_line=$(grep '^acceld:' "$sysroot/etc/passwd")
@@ -76,7 +76,7 @@ else
   [ "$uid" -lt 1000 ] || fail "acceld uid $uid is not a system uid"
   [ "$home" = /var/lib/acceld ] || fail "acceld home is $home"
   case "$shell" in */nologin | */false) ;; *) fail "acceld has the login shell $shell" ;; esac
-  echo "ok: sysusers creates $user_line and the groups acceld, i2c, gpio"
+  echo "ok: sysusers creates $user_line and the groups acceld, acceld-admin, i2c, gpio"
 fi
 
 if [ "$failures" -ne 0 ]; then
