@@ -87,6 +87,40 @@ CalibrationSession::CalibrationSession(SessionOptions options)
     options_.poses = std::clamp(options_.poses, 1, static_cast<int>(standard_pose_targets().size()));
 }
 
+namespace {
+
+std::string seconds_text(int64_t ns)
+{
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f s", static_cast<double>(ns) / 1e9);
+    return buf;
+}
+
+} // namespace
+
+void CalibrationSession::sensor_lost(const std::string& why, std::vector<SessionProgress>& out)
+{
+    if (complete_ || lost_)
+        return;
+    discard_for_outage("The sensor is gone (" + why + ").", true, out);
+    lost_ = true;
+}
+
+void CalibrationSession::discard_for_outage(
+    const std::string& what, bool still_gone, std::vector<SessionProgress>& out)
+{
+    window_.clear();
+    rejected_until_moved_ = false;
+    std::string message = what;
+    if (state_ == State::kCapturing) {
+        state_ = State::kWaiting;
+        current_ = CapturedPose {};
+        message += " The capture of this orientation is discarded.";
+    }
+    message += still_gone ? " Waiting for it to come back." : " Again: " + instruction();
+    out.push_back(progress("waiting", message, 0));
+}
+
 SessionProgress CalibrationSession::start(int64_t now_ns)
 {
     start_ns_ = now_ns;
@@ -176,6 +210,19 @@ bool CalibrationSession::feed(const driver::Sample& sample, std::vector<SessionP
 {
     if (complete_)
         return true;
+    if (!window_.empty()) {
+        const int64_t dt = sample.mono_ns - window_.back().mono_ns;
+        // Samples stopped for longer than a few periods: the sensor was gone (unplugged, re-powered,
+        // re-initialised), and what was held before may not be what is held now.
+        if (dt > std::max<int64_t>(kMinOutageNs, 4 * typical_period_ns_))
+            discard_for_outage("The sensor sent nothing for " + seconds_text(dt) + ".", false, out);
+        else if (dt > 0)
+            typical_period_ns_ = dt;
+    }
+    if (lost_) {
+        lost_ = false;
+        out.push_back(progress("waiting", "The sensor is back. " + instruction(), 0));
+    }
     window_.push_back(sample);
     const int64_t window_ns = static_cast<int64_t>(options_.still_window_s * 1e9);
     while (window_.size() > 1 && window_.back().mono_ns - window_.front().mono_ns > window_ns)

@@ -66,6 +66,11 @@ public:
     // complete (then poses() holds the data for the fit).
     bool feed(const driver::Sample& sample, std::vector<SessionProgress>& out);
 
+    // The sensor stopped answering (the server saw it go absent): a capture in progress is discarded
+    // and the person told; the next sample says it is back and asks again. A gap in the samples of
+    // more than kMinOutageNs (or four periods) does the same on its own.
+    void sensor_lost(const std::string& why, std::vector<SessionProgress>& out);
+
     // Ignore stillness until `t_ns` (the simulated device is turning to the next pose).
     void hold_off_until(int64_t t_ns) { hold_off_until_ns_ = t_ns; }
 
@@ -78,8 +83,12 @@ public:
     const std::vector<CapturedPose>& poses() const { return poses_; }
     const SessionOptions& options() const { return options_; }
 
+    static constexpr int64_t kMinOutageNs = 500'000'000;
+
 private:
     enum class State { kWaiting, kCapturing, kDone };
+
+    void discard_for_outage(const std::string& what, bool still_gone, std::vector<SessionProgress>& out);
 
     int next_target() const;
     std::string instruction() const;
@@ -101,6 +110,8 @@ private:
     int request_generation_ = 0;
     int last_reported_percent_ = -1;
     bool complete_ = false;
+    bool lost_ = false;
+    int64_t typical_period_ns_ = 0;
 };
 
 // What a session's fit runs on: the captures one after another, in counts, on a timeline at the

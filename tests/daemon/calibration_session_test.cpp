@@ -135,6 +135,54 @@ TEST(CalibrationSession, MovementDuringCaptureRestartsIt)
     EXPECT_EQ(s.poses().size(), 0u);
 }
 
+TEST(CalibrationSession, ASensorOutageDiscardsTheCaptureAndAsksAgain)
+{
+    CalibrationSession s(options(6));
+    s.start(1'000'000'000);
+    Feeder f(s);
+    f.hold(Eigen::Vector3d::UnitZ(), 0.7); // capturing
+    f.t_ += 5'000'000'000; // 5 s without a sample (simulate_fault vanish)
+    const int64_t back_ns = f.t_;
+    f.out.clear();
+    f.hold(Eigen::Vector3d::UnitZ(), 0.3);
+    // Before the fix the first sample after the outage completed the capture: its time said the
+    // capture had lasted long enough, with samples from before and after the outage.
+    EXPECT_EQ(s.poses().size(), 0u);
+    bool told = false;
+    for (const auto& p : f.out)
+        told = told
+            || (p.message.find("sent nothing for 5.0 s") != std::string::npos
+                && p.message.find("discarded") != std::string::npos);
+    EXPECT_TRUE(told);
+    f.hold(Eigen::Vector3d::UnitZ(), 2.0);
+    ASSERT_EQ(s.poses().size(), 1u);
+    for (double t : s.poses()[0].t_s)
+        EXPECT_GE(t, static_cast<double>(back_ns) / 1e9);
+}
+
+TEST(CalibrationSession, ASensorReportedGoneIsToldAndItsReturnAsksAgain)
+{
+    CalibrationSession s(options(6));
+    s.start(1'000'000'000);
+    Feeder f(s);
+    f.hold(Eigen::Vector3d::UnitZ(), 0.7);
+    f.out.clear();
+    s.sensor_lost("Remote I/O error", f.out);
+    s.sensor_lost("Remote I/O error", f.out); // said once
+    ASSERT_EQ(f.out.size(), 1u);
+    EXPECT_NE(f.out[0].message.find("The sensor is gone (Remote I/O error)"), std::string::npos);
+    EXPECT_NE(f.out[0].message.find("discarded"), std::string::npos);
+    f.out.clear();
+    f.t_ += 100'000'000;
+    f.hold(Eigen::Vector3d::UnitZ(), 0.1);
+    ASSERT_FALSE(f.out.empty());
+    EXPECT_NE(f.out[0].message.find("The sensor is back"), std::string::npos);
+    EXPECT_NE(f.out[0].instruction.find("+Z"), std::string::npos) << f.out[0].instruction;
+    EXPECT_EQ(s.poses().size(), 0u);
+    f.hold(Eigen::Vector3d::UnitZ(), 2.0);
+    EXPECT_EQ(s.poses().size(), 1u);
+}
+
 TEST(CalibrationSession, NoisyHandsAreNotStill)
 {
     CalibrationSession s(options(6));
