@@ -5,9 +5,11 @@
 #pragma GCC diagnostic ignored "-Wnull-dereference"
 #include <CLI/CLI.hpp>
 #pragma GCC diagnostic pop
+#include <algorithm>
 #include <csignal>
 
 #include <pthread.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -22,6 +24,37 @@ constexpr int kExitUsage = 64;
 constexpr int kExitUnavailable = 69;
 constexpr int kExitConfig = 78;
 constexpr const char* kDefaultConfig = "/etc/acceld/acceld.toml";
+} // namespace
+
+namespace {
+
+// Every client holds a descriptor: past RLIMIT_NOFILE accept(2) fails and the clients beyond it get no
+// answer. The soft limit is raised as far as the hard one allows; what still does not fit lowers
+// socket.max_clients, said once at start.
+void fit_clients_to_descriptor_limit(acceld::daemon::Config& config)
+{
+    using namespace acceld::daemon;
+    rlimit lim {};
+    if (::getrlimit(RLIMIT_NOFILE, &lim) != 0)
+        return;
+    const rlim_t wanted = static_cast<rlim_t>(config.socket.max_clients) + kDescriptorsBesideClients;
+    if (lim.rlim_cur != RLIM_INFINITY && lim.rlim_cur < wanted) {
+        rlimit raised = lim;
+        raised.rlim_cur = lim.rlim_max == RLIM_INFINITY ? wanted : std::min(wanted, lim.rlim_max);
+        if (::setrlimit(RLIMIT_NOFILE, &raised) == 0)
+            lim = raised;
+    }
+    if (lim.rlim_cur == RLIM_INFINITY)
+        return;
+    const int fits = clients_within_descriptor_limit(config.socket.max_clients, lim.rlim_cur);
+    if (fits < config.socket.max_clients) {
+        log::warning("socket.max_clients = " + std::to_string(config.socket.max_clients) + " needs "
+            + std::to_string(wanted) + " descriptors and RLIMIT_NOFILE allows " + std::to_string(lim.rlim_cur)
+            + ": serving at most " + std::to_string(fits) + " clients (raise LimitNOFILE= or ulimit -n)");
+        config.socket.max_clients = fits;
+    }
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -91,6 +124,10 @@ int main(int argc, char** argv)
     log::set_level(config.log_level);
     if (!explicit_config && ::stat(config_path.c_str(), &st) != 0)
         log::notice(std::string("no ") + kDefaultConfig + ": using the built-in defaults");
+    if (config.socket.admin_group.empty())
+        log::notice("socket.admin_group is empty: every client that can connect may calibrate, cancel, "
+                    "reset and inject faults");
+    fit_clients_to_descriptor_limit(config);
 
     // Signals go to the event loop's signalfd: block them before any thread exists so none takes them.
     sigset_t mask;

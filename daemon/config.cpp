@@ -1,6 +1,7 @@
 // Reads acceld.toml with toml++, turning every problem into an Error that names the key and the line.
 #include "daemon/config.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <set>
@@ -457,6 +458,13 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
         c.seed = static_cast<uint64_t>(seed);
     }
     return cfg;
+}
+
+int clients_within_descriptor_limit(int max_clients, uint64_t descriptor_limit)
+{
+    const uint64_t room
+        = descriptor_limit > kDescriptorsBesideClients ? descriptor_limit - kDescriptorsBesideClients : 0;
+    return static_cast<int>(std::clamp<uint64_t>(room, 1, static_cast<uint64_t>(std::max(max_clients, 1))));
 }
 
 Result<Config> load_config(const std::string& path)

@@ -77,6 +77,13 @@ struct Config {
 // Parses TOML text; `origin` names it in errors ("acceld.toml:12: sensor.range_g: ...").
 Result<Config> parse_config(std::string_view text, std::string_view origin);
 
+// Descriptors the daemon holds besides its clients: the listening socket, signalfd, timers, eventfd, the
+// bus, the gpiochip, the journal, the calibration file being read, and a spare to refuse a client with.
+inline constexpr int kDescriptorsBesideClients = 32;
+
+// How many clients fit under a descriptor limit (RLIMIT_NOFILE): `max_clients`, or fewer, at least 1.
+int clients_within_descriptor_limit(int max_clients, uint64_t descriptor_limit);
+
 // A configuration is a few kilobytes; past this it is not one (a log, a recording, /dev/zero).
 inline constexpr size_t kMaxConfigBytes = 1u << 20;
 

@@ -277,3 +277,20 @@ TEST(Config, ShippedFileHoldsTheDefaults)
 
 } // namespace
 } // namespace acceld::daemon
+
+namespace acceld::daemon {
+namespace {
+
+TEST(Config, ClientsAreFittedUnderTheDescriptorLimit)
+{
+    // max_clients = 2000 under systemd's default 1024: accept(2) failed past the limit and the
+    // clients beyond it got no answer.
+    EXPECT_EQ(clients_within_descriptor_limit(2000, 1024), 1024 - kDescriptorsBesideClients);
+    EXPECT_EQ(clients_within_descriptor_limit(64, 1024), 64);
+    EXPECT_EQ(clients_within_descriptor_limit(64, 64 + kDescriptorsBesideClients), 64);
+    EXPECT_EQ(clients_within_descriptor_limit(64, 32), 1);
+    EXPECT_EQ(clients_within_descriptor_limit(4096, 8192), 4096);
+}
+
+} // namespace
+} // namespace acceld::daemon

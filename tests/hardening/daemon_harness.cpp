@@ -16,6 +16,7 @@
 #include <fcntl.h>
 #include <grp.h>
 #include <poll.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
@@ -168,6 +169,11 @@ bool Daemon::start(std::string& error)
         ::unsetenv("LISTEN_PID");
         for (const auto& [k, v] : options_.env)
             ::setenv(k.c_str(), v.c_str(), 1);
+        if (options_.max_open_files != 0) {
+            const rlimit lim { options_.max_open_files, options_.max_open_files };
+            if (::setrlimit(RLIMIT_NOFILE, &lim) != 0)
+                ::_exit(126);
+        }
         std::vector<char*> argv;
         for (auto& a : args)
             argv.push_back(a.data());

@@ -45,6 +45,7 @@ struct DaemonOptions {
     std::vector<std::pair<std::string, std::string>> env; // added to the daemon's environment
     std::string state_dir; // default: DIR/state
     std::string log_level = "info";
+    uint64_t max_open_files = 0; // RLIMIT_NOFILE (soft and hard) of the daemon when not 0
 };
 
 // acceld --simulate with its socket, state and log in a scratch directory. Stopped (SIGTERM, then

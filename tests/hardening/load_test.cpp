@@ -81,6 +81,43 @@ TEST(HardeningLoad, PastTheClientLimitANewcomerGetsAClearRefusal)
     EXPECT_EQ((*s2)["class"], "STATUS");
 }
 
+TEST(HardeningLoad, UnderALowDescriptorLimitEveryClientIsAnsweredAndNothingSpins)
+{
+    // max_clients = 256 under RLIMIT_NOFILE 64: before the fix accept(2) failed with EMFILE past about
+    // 50 clients, the daemon spun at 100 % of a core logging "accept: Too many open files", and those
+    // clients got no answer at all.
+    TempDir dir("nofile");
+    DaemonOptions o;
+    o.config_toml = "[socket]\nmax_clients = 256\n";
+    o.max_open_files = 64;
+    Daemon d(dir, o);
+    std::string error;
+    ASSERT_TRUE(d.start(error)) << error;
+    const int fits = 64 - 32; // daemon::kDescriptorsBesideClients
+    EXPECT_NE(d.log().find("serving at most " + std::to_string(fits) + " clients"), std::string::npos)
+        << d.log();
+    std::vector<Client> clients(70);
+    int admitted = 0, refused = 0;
+    for (auto& c : clients) {
+        ASSERT_EQ(c.connect(d.socket_path()), 0);
+        auto first = c.read_json(5000);
+        ASSERT_TRUE(first) << "a client got no answer; admitted " << admitted << ", refused " << refused;
+        if ((*first)["class"] == "VERSION")
+            ++admitted;
+        else if ((*first)["class"] == "ERROR" && (*first)["code"] == "too_many_clients")
+            ++refused;
+    }
+    EXPECT_EQ(admitted, fits);
+    EXPECT_EQ(refused, 70 - fits);
+    // Not a busy loop: an idle daemon at 40 Hz uses about 1 % of a core.
+    const double cpu0 = d.cpu_seconds();
+    ::usleep(2'000'000);
+    EXPECT_LT(d.cpu_seconds() - cpu0, 1.0);
+    auto s = clients[0].request({ { "cmd", "status" } });
+    ASSERT_TRUE(s);
+    EXPECT_EQ((*s)["clients"]["connected"], fits);
+}
+
 TEST(HardeningLoad, AClientThatStopsReadingCostsBoundedMemoryAndDelaysNobody)
 {
     TempDir dir("slow");
