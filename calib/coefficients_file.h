@@ -7,6 +7,7 @@
 #include <string_view>
 
 #include "calib/model.h"
+#include "common/regular_file.h"
 #include "common/status.h"
 
 namespace acceld::calib {
@@ -53,16 +54,10 @@ std::string to_json_text(const CoefficientsFile& file);
 // field: "matrix[1][2]: not a finite number".
 Result<CoefficientsFile> parse_coefficients(std::string_view text, std::string_view source);
 
-enum class SaveTarget {
-    kAnyFile, // a pipe, terminal or device at `path` (/dev/stdout) is written in place
-    kRegularFileOnly, // such a path is refused (the daemon's own state file)
-};
+using acceld::SaveTarget;
 
-// Absent or a regular file: writes a temporary file in the same directory, fsyncs it, renames it over
-// `path` and fsyncs the directory, so a crash leaves either the old file or the new one. A symbolic link
-// to a regular file: the same on the file it names, the link kept. Anything else (a FIFO, a terminal,
-// /dev/stdout) is never renamed over: written in place (kAnyFile) or refused (kRegularFileOnly); a FIFO
-// nobody reads is refused at once instead of blocking.
+// The file's text saved with acceld::save_file (common/regular_file.h): atomically when `path` is absent
+// or a regular file (a crash leaves the old file or the new one), in place or refused when it is not.
 Status save_coefficients(
     const std::string& path, const CoefficientsFile& file, SaveTarget target = SaveTarget::kAnyFile);
 

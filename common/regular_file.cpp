@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <utility>
 
 #include <fcntl.h>
@@ -10,6 +11,153 @@
 #include <unistd.h>
 
 namespace acceld {
+namespace {
+
+class Fd {
+public:
+    explicit Fd(int fd)
+        : fd_(fd)
+    {
+    }
+    ~Fd()
+    {
+        if (fd_ >= 0)
+            ::close(fd_);
+    }
+    Fd(const Fd&) = delete;
+    Fd& operator=(const Fd&) = delete;
+    int get() const { return fd_; }
+    int release()
+    {
+        const int fd = fd_;
+        fd_ = -1;
+        return fd;
+    }
+
+private:
+    int fd_;
+};
+
+// Temporaries are named ".<file>.acceld-save-XXXXXX": a name no user gives a file, so that cleaning up
+// after a killed save never removes "calibration.json.backup" or "calibration.json.2024q1".
+constexpr std::string_view kTemporaryTag = ".acceld-save-";
+
+std::string directory_of(const std::string& path)
+{
+    const size_t slash = path.rfind('/');
+    return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+}
+
+std::string save_temporary_prefix_of(const std::string& path)
+{
+    const size_t slash = path.rfind('/');
+    const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+    const std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
+    return dir + "." + name + std::string(kTemporaryTag);
+}
+
+Status write_all(int fd, std::string_view text, const std::string& what)
+{
+    size_t done = 0;
+    while (done < text.size()) {
+        const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n < 0)
+            return Error::from_errno(errno, "writing " + what);
+        done += static_cast<size_t>(n);
+    }
+    return {};
+}
+
+// Writes to what `path` already is (a pipe, a terminal, /dev/stdout) without replacing it.
+Status write_in_place(const std::string& path, std::string_view text)
+{
+    // O_NONBLOCK for the open only: a FIFO nobody reads gives ENXIO instead of a hang.
+    Fd fd(::open(path.c_str(), O_WRONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC));
+    if (fd.get() < 0) {
+        if (errno == ENXIO)
+            return Error(ENXIO, path + ": a FIFO that nobody reads");
+        return Error::from_errno(errno, "opening " + path);
+    }
+    struct stat st { };
+    if (::fstat(fd.get(), &st) != 0)
+        return Error::from_errno(errno, "writing " + path);
+    if (S_ISREG(st.st_mode) || S_ISDIR(st.st_mode) || S_ISBLK(st.st_mode))
+        return Error(EINVAL, path + ": changed while being written, not written");
+    const int flags = ::fcntl(fd.get(), F_GETFL);
+    if (flags < 0 || ::fcntl(fd.get(), F_SETFL, flags & ~O_NONBLOCK) != 0)
+        return Error::from_errno(errno, "writing " + path);
+    if (auto s = write_all(fd.get(), text, path); !s)
+        return s;
+    if (::close(fd.release()) != 0)
+        return Error::from_errno(errno, "closing " + path);
+    return {};
+}
+
+Status save_atomically(const std::string& path, std::string_view text)
+{
+    const std::string dir = directory_of(path);
+    std::string tmp = save_temporary_prefix_of(path) + "XXXXXX";
+    Fd fd(::mkstemp(tmp.data()));
+    if (fd.get() < 0)
+        return Error::from_errno(errno, "creating a temporary file for " + path);
+    auto fail = [&](const Error& e) {
+        ::unlink(tmp.c_str());
+        return e;
+    };
+    if (::fchmod(fd.get(), 0644) != 0)
+        return fail(Error::from_errno(errno, "setting the mode of " + tmp));
+    if (auto s = write_all(fd.get(), text, tmp); !s)
+        return fail(s.error());
+    if (::fsync(fd.get()) != 0)
+        return fail(Error::from_errno(errno, "syncing " + tmp));
+    if (::close(fd.release()) != 0)
+        return fail(Error::from_errno(errno, "closing " + tmp));
+    if (::rename(tmp.c_str(), path.c_str()) != 0)
+        return fail(Error::from_errno(errno, "renaming " + tmp + " to " + path));
+    Fd dfd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+    if (dfd.get() < 0)
+        return Error::from_errno(errno, "opening directory " + dir);
+    if (::fsync(dfd.get()) != 0)
+        return Error::from_errno(errno, "syncing directory " + dir);
+    return {};
+}
+
+} // namespace
+
+std::string save_temporary_prefix(const std::string& path)
+{
+    return save_temporary_prefix_of(path);
+}
+
+Status save_file(const std::string& path, std::string_view text, SaveTarget target)
+{
+    struct stat link { };
+    if (::lstat(path.c_str(), &link) != 0) {
+        if (errno != ENOENT)
+            return Error::from_errno(errno, "looking at " + path);
+        return save_atomically(path, text); // absent: created whole or not at all
+    }
+    if (S_ISREG(link.st_mode))
+        return save_atomically(path, text);
+    struct stat st { };
+    if (::stat(path.c_str(), &st) != 0)
+        return Error::from_errno(errno, path + ": a symbolic link to nothing, not written");
+    if (S_ISREG(st.st_mode)) {
+        // A link to a file: replace the file it names and keep the link.
+        char* real = ::realpath(path.c_str(), nullptr);
+        if (real == nullptr)
+            return Error::from_errno(errno, "resolving " + path);
+        const std::string target_path = real;
+        std::free(real);
+        return save_atomically(target_path, text);
+    }
+    if (target == SaveTarget::kRegularFileOnly || S_ISDIR(st.st_mode) || S_ISBLK(st.st_mode))
+        return Error(
+            EINVAL, path + ": " + describe_file_type(st.st_mode) + ", not a regular file: not written");
+    return write_in_place(path, text);
+}
 
 std::string describe_file_type(unsigned mode)
 {

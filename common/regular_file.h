@@ -1,5 +1,6 @@
-// Files named by a user (configuration, calibration, recordings): opened without blocking, so that a
-// FIFO or a device in their place never hangs the caller, accepted only when regular, and size-bounded.
+// Files named by a user (configuration, calibration, recordings, reports): read without blocking, so
+// that a FIFO or a device in their place never hangs the caller, only when regular, and size-bounded;
+// written atomically when they are files and in place (never renamed over) when they are not.
 #pragma once
 
 #include <cstddef>
@@ -42,6 +43,22 @@ private:
 
 // RegularFile::open then read_all.
 Result<std::string> read_regular_file(const std::string& path, size_t max_bytes);
+
+enum class SaveTarget {
+    kAnyFile, // a pipe, terminal or device at `path` (/dev/stdout) is written in place
+    kRegularFileOnly, // such a path is refused (the daemon's own state file)
+};
+
+// Absent or a regular file: writes a temporary file in the same directory (save_temporary_prefix),
+// fsyncs it, renames it over `path` and fsyncs the directory, so a crash leaves either the old file or
+// the new one. A symbolic link to a regular file: the same on the file it names, the link kept.
+// Anything else (a FIFO, a terminal, /dev/stdout) is never renamed over: written in place (kAnyFile) or
+// refused (kRegularFileOnly); a FIFO nobody reads is refused at once instead of blocking.
+Status save_file(const std::string& path, std::string_view text, SaveTarget target = SaveTarget::kAnyFile);
+
+// ".<name>.acceld-save-" beside `path`: what save_file's temporaries start with (six mkstemp
+// characters follow), a name no user gives a file.
+std::string save_temporary_prefix(const std::string& path);
 
 // What a path names, in words for an error message: "a directory", "a FIFO", "a character device"...
 std::string describe_file_type(unsigned mode);
