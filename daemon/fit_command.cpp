@@ -5,7 +5,6 @@
 #include <cerrno>
 #include <cstdio>
 #include <ctime>
-#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -15,6 +14,7 @@
 #include "calib/calibrator.h"
 #include "calib/coefficients_file.h"
 #include "calib/svg_report.h"
+#include "common/regular_file.h"
 
 namespace acceld::cli {
 namespace {
@@ -217,11 +217,9 @@ int run_fit(const FitArgs& args)
             if (r.ok())
                 series.push_back(calib::report_series(data.value(), r.value()));
         const std::string svg = calib::render_svg_report("accelctl fit " + rec->source, series);
-        std::ofstream out(args.report, std::ios::binary | std::ios::trunc);
-        out << svg;
-        out.close();
-        if (!out) {
-            std::fprintf(stderr, "accelctl fit: writing the report %s failed\n", args.report.c_str());
+        // Like --output: a FIFO nobody reads is refused, not waited on; /dev/stdout is written in place.
+        if (auto st = save_file(args.report, svg); !st) {
+            std::fprintf(stderr, "accelctl fit: the report: %s\n", st.error().message().c_str());
             return kExitCantCreate;
         }
     }

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 
 #include "calib/coefficients_file.h"
 #include "test_daemon.h"
@@ -517,6 +518,37 @@ TEST(EndToEnd, ReplayMatchesTheGoldenStream)
         ++n;
     }
     EXPECT_EQ(n, recorded.size() - 1);
+}
+
+} // namespace
+} // namespace acceld::test
+
+namespace acceld::test {
+namespace {
+
+// accelctl fit names files on the command line: a FIFO for any of them is refused, not waited on.
+TEST(EndToEnd, FitRefusesFifosInsteadOfHanging)
+{
+    char tmpl[] = "/tmp/acceld-fit-fifo-XXXXXX";
+    const std::string dir = ::mkdtemp(tmpl);
+    const std::string fifo = dir + "/fifo";
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    const std::string input = ACCELD_SOURCE_DIR "/tests/data/xsens_acc.mat";
+    std::string out;
+    // Before the fix each of these blocked in open(2) until the 20 s bound killed it.
+    EXPECT_EQ(run_program({ ACCELCTL_BINARY, "fit", "--input", fifo }, &out, 20000), 65) << out;
+    EXPECT_EQ(run_program({ ACCELCTL_BINARY, "fit", "--input", input, "--method", "pso", "--report", fifo },
+                  &out, 60000),
+        73)
+        << out;
+    EXPECT_EQ(run_program({ ACCELCTL_BINARY, "fit", "--input", input, "--method", "pso", "--output", fifo },
+                  &out, 60000),
+        73)
+        << out;
+    struct stat st { };
+    ASSERT_EQ(::lstat(fifo.c_str(), &st), 0);
+    EXPECT_TRUE(S_ISFIFO(st.st_mode));
+    std::filesystem::remove_all(dir);
 }
 
 } // namespace
