@@ -57,8 +57,8 @@ opens the sensor's I2C bus directly, and *fit* calibrates from a recording file.
 	default *calibration.poses*). *--free* collects whatever still orientations are made for
 	*--duration* seconds (1 to 3600; default *calibration.free_duration_s*). *--method* is *auto*
 	(the default), *pso*, *pso12* or *six-position*. *--dry-run* computes the calibration and prints
-	it without applying or saving it. Ctrl-C cancels the session on the daemon. Only members of the
-	configured admin group (*socket.admin_group*) and root may calibrate when that group is set.
+	it without applying or saving it. Ctrl-C cancels the session on the daemon. Only root and the
+	members of the admin group (*socket.admin_group*, by default *acceld-admin*) may calibrate.
 
 *calibration* [*show*|*reset*|*export* _FILE_]
 	*show* (the default) prints the calibration in force: its file, method, date, the sensor it was

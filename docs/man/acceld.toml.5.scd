@@ -81,9 +81,10 @@ The daemon reads the file when it starts: after a change, *systemctl restart acc
 *mode* = "0660"
 	The permissions of that socket, as an octal string.
 
-*admin_group* = ""
-	Members of this group (and root) may calibrate, cancel a calibration and reset it; empty lets
-	anyone who can connect do so.
+*admin_group* = "acceld-admin"
+	Root and the members of this group (created by the package) may calibrate, cancel a
+	calibration, reset it and inject faults. A group that does not exist means root only. ""
+	lets anyone who can connect do so: for a deliberate single-user setup only.
 
 *max_clients* = 64
 	Clients at once (1 to 4096); past it a client gets an *ERROR* *too_many_clients* and is
