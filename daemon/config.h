@@ -24,7 +24,8 @@ struct SensorConfig {
     std::string mount_matrix = "1, 0, 0; 0, 1, 0; 0, 0, 1";
     Eigen::Matrix3d mount = Eigen::Matrix3d::Identity();
     double gravity = 9.80665; // m/s^2 per g, for the "ms2" field
-    int realtime_priority = 10; // SCHED_FIFO priority of the event loop when the FIFO's room needs it, 1..99; 0: never
+    int realtime_priority
+        = 10; // SCHED_FIFO priority of the event loop when the FIFO's room needs it, 1..99; 0: never
 };
 
 struct InterruptConfig {
@@ -37,7 +38,10 @@ struct SocketConfig {
     std::string path = "/run/acceld/acceld.sock";
     std::string group; // group given the socket (chgrp); empty: leave as created
     unsigned mode = 0660;
-    std::string admin_group; // may calibrate and reset; empty: anyone who can connect
+    // Root and the members of this group may calibrate, cancel, reset and inject faults. A group that
+    // does not exist: root only. Empty, when set so on purpose (a single-user setup): anyone who can
+    // connect.
+    std::string admin_group = "acceld-admin";
     int max_clients = 64;
     size_t max_line_bytes = 4096;
     size_t client_queue_bytes = 256 * 1024;
@@ -73,7 +77,17 @@ struct Config {
 // Parses TOML text; `origin` names it in errors ("acceld.toml:12: sensor.range_g: ...").
 Result<Config> parse_config(std::string_view text, std::string_view origin);
 
-// Reads and parses the file at `path`.
+// Descriptors the daemon holds besides its clients: the listening socket, signalfd, timers, eventfd, the
+// bus, the gpiochip, the journal, the calibration file being read, and a spare to refuse a client with.
+inline constexpr int kDescriptorsBesideClients = 32;
+
+// How many clients fit under a descriptor limit (RLIMIT_NOFILE): `max_clients`, or fewer, at least 1.
+int clients_within_descriptor_limit(int max_clients, uint64_t descriptor_limit);
+
+// A configuration is a few kilobytes; past this it is not one (a log, a recording, /dev/zero).
+inline constexpr size_t kMaxConfigBytes = 1u << 20;
+
+// Reads and parses the file at `path`: a regular file of at most kMaxConfigBytes.
 Result<Config> load_config(const std::string& path);
 
 // "x1, y1, z1; x2, y2, z2; x3, y3, z3" (iio's mount matrix): three rows of three numbers, accepted when

@@ -1,5 +1,9 @@
 // Configuration parsing: defaults, every key, and errors that name the key and the line.
+#include <filesystem>
+#include <fstream>
+
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include "daemon/config.h"
 
@@ -119,7 +123,83 @@ INSTANTIATE_TEST_SUITE_P(All, ConfigErrors,
             "[interrupt]\nchip = \"gpiochip0\"\n", "interrupt.chip and interrupt.line must be set together" },
         BadCase { "sensor = 1\n", "acceld.toml:1: sensor: expected a table" },
         BadCase { "[calibration]\nseed = -1\n", "acceld.toml:2: calibration.seed: must not be negative" },
-        BadCase { "[sensor]\n[d\xc3\xa9]\n", "acceld.toml:2: non-ASCII character" }));
+        BadCase { "[sensor]\n[d\xc3\xa9]\n", "acceld.toml:2: non-ASCII character" },
+        // Caught by the check, with the names it takes, not later as "unknown method".
+        BadCase { "[calibration]\nmethod = \"bogus\"\n",
+            "acceld.toml:2: calibration.method: \"bogus\" is not a method (auto, pso, pso12, six-position)" },
+        BadCase { "[calibration]\nmethod = \"\"\n", "calibration.method: \"\" is not a method" }));
+
+TEST(Config, ErrorsCutALongLine)
+{
+    const std::string huge(20u << 20, 'k');
+    for (const std::string& text : { "[sensor]\n" + huge + " = 1\n",
+             "[daemon]\nlog_level = \"" + huge + "\"\n", "[calibration]\nmethod = \"" + huge + "\"\n",
+             "[sensor]\nmount_matrix = \"" + huge + ",0,0;0,1,0;0,0,1\"\n" }) {
+        auto c = parse_config(text, "acceld.toml");
+        ASSERT_FALSE(c.ok());
+        EXPECT_LT(c.error().message().size(), 400u) << c.error().message().substr(0, 400);
+        EXPECT_NE(c.error().message().find("acceld.toml:2:"), std::string::npos)
+            << c.error().message().substr(0, 400);
+    }
+}
+
+TEST(Config, AdministrationIsForTheAdminGroupByDefault)
+{
+    auto c = parse_config("", "acceld.toml");
+    ASSERT_TRUE(c.ok());
+    EXPECT_EQ(c->socket.admin_group, "acceld-admin");
+    // Everyone only when asked for.
+    auto open = parse_config("[socket]\nadmin_group = \"\"\n", "acceld.toml");
+    ASSERT_TRUE(open.ok());
+    EXPECT_EQ(open->socket.admin_group, "");
+}
+
+class ConfigFile : public testing::Test {
+protected:
+    void SetUp() override
+    {
+        char tmpl[] = "/tmp/acceld-config-test-XXXXXX";
+        ASSERT_NE(::mkdtemp(tmpl), nullptr);
+        dir_ = tmpl;
+    }
+    void TearDown() override { std::filesystem::remove_all(dir_); }
+    std::string dir_;
+};
+
+TEST_F(ConfigFile, ADirectoryIsAnErrorNotTheDefaults)
+{
+    auto c = load_config(dir_);
+    ASSERT_FALSE(c.ok());
+    EXPECT_EQ(c.error().code(), EISDIR);
+    EXPECT_NE(c.error().message().find("a directory"), std::string::npos) << c.error().message();
+}
+
+TEST_F(ConfigFile, AFifoIsRefusedWithoutWaitingForAWriter)
+{
+    const std::string fifo = dir_ + "/acceld.toml";
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    // Before the fix the open blocked for ever (ctest's timeout ends it).
+    auto c = load_config(fifo);
+    ASSERT_FALSE(c.ok());
+    EXPECT_NE(c.error().message().find("a FIFO"), std::string::npos) << c.error().message();
+}
+
+TEST_F(ConfigFile, DevZeroAndHugeFilesAreRefused)
+{
+    auto zero = load_config("/dev/zero");
+    ASSERT_FALSE(zero.ok());
+    EXPECT_NE(zero.error().message().find("character device"), std::string::npos) << zero.error().message();
+    const std::string big = dir_ + "/big.toml";
+    {
+        std::ofstream out(big);
+        const std::string comment = "# " + std::string(1000, 'x') + "\n";
+        for (size_t i = 0; i < 2 * kMaxConfigBytes / comment.size(); ++i)
+            out << comment;
+    }
+    auto huge = load_config(big);
+    ASSERT_FALSE(huge.ok());
+    EXPECT_EQ(huge.error().code(), EFBIG);
+}
 
 TEST(MountMatrix, AcceptsSignedPermutationsAndRotations)
 {
@@ -181,6 +261,7 @@ TEST(Config, ShippedFileHoldsTheDefaults)
     EXPECT_EQ(shipped->interrupt.pin, d.interrupt.pin);
     EXPECT_EQ(shipped->socket.path, d.socket.path);
     EXPECT_EQ(shipped->socket.mode, d.socket.mode);
+    EXPECT_EQ(shipped->socket.admin_group, d.socket.admin_group);
     EXPECT_EQ(shipped->socket.max_clients, d.socket.max_clients);
     EXPECT_EQ(shipped->socket.max_line_bytes, d.socket.max_line_bytes);
     EXPECT_EQ(shipped->socket.client_queue_bytes, d.socket.client_queue_bytes);
@@ -192,6 +273,23 @@ TEST(Config, ShippedFileHoldsTheDefaults)
     EXPECT_EQ(shipped->calibration.min_separation_deg, d.calibration.min_separation_deg);
     EXPECT_EQ(shipped->calibration.method, d.calibration.method);
     EXPECT_EQ(shipped->simulation.move_s, d.simulation.move_s);
+}
+
+} // namespace
+} // namespace acceld::daemon
+
+namespace acceld::daemon {
+namespace {
+
+TEST(Config, ClientsAreFittedUnderTheDescriptorLimit)
+{
+    // max_clients = 2000 under systemd's default 1024: accept(2) failed past the limit and the
+    // clients beyond it got no answer.
+    EXPECT_EQ(clients_within_descriptor_limit(2000, 1024), 1024 - kDescriptorsBesideClients);
+    EXPECT_EQ(clients_within_descriptor_limit(64, 1024), 64);
+    EXPECT_EQ(clients_within_descriptor_limit(64, 64 + kDescriptorsBesideClients), 64);
+    EXPECT_EQ(clients_within_descriptor_limit(64, 32), 1);
+    EXPECT_EQ(clients_within_descriptor_limit(4096, 8192), 4096);
 }
 
 } // namespace
