@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 namespace acceld::calib {
@@ -59,6 +60,14 @@ void mark_pileups(const Recording& rec, std::vector<bool>& mask)
     }
 }
 
+// Wilson-Hilferty: the quantile of chi^2 with k degrees of freedom at the standard normal quantile z.
+double chi_square_quantile(double k, double z)
+{
+    const double a = 2.0 / (9.0 * k);
+    const double c = 1.0 - a + z * std::sqrt(a);
+    return k * c * c * c;
+}
+
 } // namespace
 
 Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const StaticDetectionOptions& options)
@@ -76,8 +85,10 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
         return fallback;
     };
     out.window = options.window_samples ? options.window_samples : samples_for(options.window_s, 100);
+    // Without timestamps nothing says how long a window lasts: an interval must then span two windows
+    // (a quiet stretch of 200 samples by default), so that one quiet window of a slow motion is not a pose.
     out.min_length = options.min_interval_samples ? options.min_interval_samples
-                                                  : samples_for(options.min_interval_s, out.window);
+                                                  : samples_for(options.min_interval_s, 2 * out.window);
     if (n < out.window + 2)
         return Error(EINVAL,
             rec.source + ": " + std::to_string(n) + " samples, fewer than one detection window ("
@@ -96,13 +107,16 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
     out.saturated
         = static_cast<size_t>(std::count(out.saturated_mask.begin(), out.saturated_mask.end(), true));
 
-    // Prefix sums of values relative to the first sample (keeps 32768-offset counts well conditioned).
+    // Prefix sums of values relative to the first sample (keeps 32768-offset counts well conditioned), and
+    // of saturated samples, so that a window holding one is never still.
     const Vec3 origin = rec.h[0];
     std::vector<Vec3> s1(n + 1, Vec3::Zero()), s2(n + 1, Vec3::Zero());
+    std::vector<size_t> sat(n + 1, 0);
     for (size_t i = 0; i < n; ++i) {
         const Vec3 d = rec.h[i] - origin;
         s1[i + 1] = s1[i] + d;
         s2[i + 1] = s2[i] + d.cwiseProduct(d);
+        sat[i + 1] = sat[i] + (out.saturated_mask[i] ? 1 : 0);
     }
     auto variance = [&](size_t a, size_t b) { // sum over axes of the variance of samples [a, b)
         const double m = static_cast<double>(b - a);
@@ -110,31 +124,31 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
         return std::max(0.0, ((s2[b] - s2[a]) / m - mean.cwiseProduct(mean)).sum());
     };
 
-    // Windowed variance centred on each sample.
-    const size_t half = out.window / 2;
-    std::vector<double> wv(n, 0.0);
-    std::vector<double> defined;
-    defined.reserve(n);
-    for (size_t i = half; i + out.window - half <= n; ++i) {
-        wv[i] = variance(i - half, i - half + out.window);
-        defined.push_back(wv[i]);
-    }
-    for (size_t i = 0; i < half; ++i)
-        wv[i] = wv[half];
-    for (size_t i = n - (out.window - half) + 1; i < n; ++i)
-        wv[i] = wv[n - (out.window - half)];
+    // Variance of every window [s, s + window).
+    const size_t w = out.window;
+    const size_t starts = n - w + 1;
+    std::vector<double> wv(starts);
+    for (size_t s = 0; s < starts; ++s)
+        wv[s] = variance(s, s + w);
 
     // White noise from first differences: var(h[i+1] - h[i]) = 2 var(noise); the median makes it blind to
-    // the few large steps of motion. median(chi^2_1) = 0.4549.
+    // the few large steps of motion. median(chi^2_1) = 0.4549. The quantisation step is the smallest
+    // change between samples: values that toggle by one step are still, however small the step.
     std::vector<double> diffs;
     diffs.reserve(n);
+    double step_sq = 0;
     for (int axis = 0; axis < 3; ++axis) {
         diffs.clear();
+        double step = std::numeric_limits<double>::infinity();
         for (size_t i = 1; i < n; ++i) {
             const double d = rec.h[i](axis) - rec.h[i - 1](axis);
             diffs.push_back(d * d);
+            if (d != 0)
+                step = std::min(step, std::abs(d));
         }
         out.noise_variance += quantile(diffs, 0.5) / (2 * 0.4549);
+        if (std::isfinite(step))
+            step_sq += step * step;
     }
 
     double base = 0;
@@ -146,15 +160,21 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
             return Error(EINVAL, rec.source + ": the initial still period is shorter than one window");
         base = variance(0, end);
     } else {
-        base = quantile(defined, 0.10);
+        base = quantile(wv, options.quantile);
     }
-    out.threshold = options.multiplier * base;
+    // A window of w samples has 3 (w - 1) degrees of freedom: with few samples (low rates) its variance
+    // scatters widely, and a multiple of a low quantile must reach the high tail of still windows.
+    const double dof = 3.0 * static_cast<double>(w - 1);
+    const double spread_ratio = chi_square_quantile(dof, 3.719) / chi_square_quantile(dof, -1.2816);
+    out.threshold = std::max(options.multiplier, 1.5 * spread_ratio) * base;
     // A window of pure noise has about the noise variance; more than max_noise_ratio^2 times it is motion,
     // however slow. Quantised data (noise below one step) has a zero difference median: then the quantile
     // rule alone decides.
     if (out.noise_variance > 0)
         out.threshold
             = std::min(out.threshold, options.max_noise_ratio * options.max_noise_ratio * out.noise_variance);
+    // Quantised data whose noise is below one step: a still window toggles between neighbouring values.
+    out.threshold = std::max(out.threshold, step_sq);
 
     // Exactly still data has a zero variance that rounding in the prefix sums turns into a few ulps.
     double extent = 0;
@@ -162,29 +182,68 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
         extent = std::max(extent, (s1[k] - s1[k - 1]).squaredNorm());
     out.threshold = std::max(out.threshold, 1e-12 * std::max(extent, 1.0));
 
-    // Runs of still, unsaturated samples.
-    size_t i = 0;
-    while (i < n) {
-        if (!(wv[i] <= out.threshold) || out.saturated_mask[i]) {
-            ++i;
+    // An interval is a chain of overlapping still windows, and covers every sample of them: a hold of
+    // three samples at 1 Hz is one window, and a sample near a hold's end is still even though the window
+    // centred on it reaches into the motion. Adjacent chains are separate poses.
+    // Slow motion shows as a trend more than as variance: the means of a still window's two halves differ
+    // by noise alone, |d|^2 ~ (2 sigma^2 / half) chi^2_3, here held under chi^2_3 = 25 (p ~ 2e-5).
+    const size_t half = w / 2;
+    const double noise_total = std::max(out.noise_variance, step_sq);
+    const double max_trend_sq = 25.0 * 2.0 * (noise_total / 3.0) / static_cast<double>(half);
+    auto trend_sq = [&](size_t k) {
+        return ((s1[k + w] - s1[k + w - half]) - (s1[k + half] - s1[k])).squaredNorm()
+            / static_cast<double>(half * half);
+    };
+    std::vector<char> still(starts);
+    std::vector<double> still_variances;
+    for (size_t k = 0; k < starts; ++k) {
+        still[k] = wv[k] <= out.threshold && sat[k + w] == sat[k] && (noise_total == 0 || trend_sq(k) <= max_trend_sq);
+        if (still[k])
+            still_variances.push_back(wv[k]);
+    }
+    // Samples at an interval's ends that stand out from it by more than about 4 sigma are the start of a
+    // move. Sigma comes from the still windows themselves (first differences overstate it at low rates,
+    // where most differences span a move).
+    const double still_noise = quantile(still_variances, 0.5) * static_cast<double>(w) / static_cast<double>(w - 1);
+    const double trim_sq = 6.0 * std::max(still_noise, step_sq);
+    auto add_interval = [&](size_t i, size_t j) {
+        auto mean_of = [&](size_t a, size_t b) { return Vec3(origin + (s1[b] - s1[a]) / static_cast<double>(b - a)); };
+        while (j - i > out.min_length && trim_sq > 0) {
+            const Vec3 mean = mean_of(i, j);
+            const bool head = (rec.h[i] - mean).squaredNorm() > trim_sq;
+            const bool tail = (rec.h[j - 1] - mean).squaredNorm() > trim_sq;
+            if (!head && !tail)
+                break;
+            i += head ? 1 : 0;
+            j -= tail ? 1 : 0;
+        }
+        if (j - i < out.min_length)
+            return;
+        StaticInterval iv;
+        iv.begin = i;
+        iv.end = j;
+        iv.count = j - i;
+        const double m = static_cast<double>(iv.count);
+        const Vec3 mean = (s1[j] - s1[i]) / m;
+        iv.mean = origin + mean;
+        iv.spread = ((s2[j] - s2[i]) / m - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt();
+        out.still_samples += iv.count;
+        out.intervals.push_back(iv);
+    };
+    size_t s = 0;
+    size_t last_end = 0;
+    while (s < starts) {
+        if (!still[s]) {
+            ++s;
             continue;
         }
-        size_t j = i;
-        while (j < n && wv[j] <= out.threshold && !out.saturated_mask[j])
-            ++j;
-        if (j - i >= out.min_length) {
-            StaticInterval iv;
-            iv.begin = i;
-            iv.end = j;
-            iv.count = j - i;
-            const double m = static_cast<double>(iv.count);
-            const Vec3 mean = (s1[j] - s1[i]) / m;
-            iv.mean = origin + mean;
-            iv.spread = ((s2[j] - s2[i]) / m - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt();
-            out.still_samples += iv.count;
-            out.intervals.push_back(iv);
-        }
-        i = j;
+        size_t e = s;
+        while (e + 1 < starts && still[e + 1])
+            ++e;
+        // A chain that begins inside the previous one's last window would share samples with it.
+        add_interval(std::max(s, last_end), e + w);
+        last_end = e + w;
+        s = e + 1;
     }
     return out;
 }

@@ -15,11 +15,14 @@ struct StaticDetectionOptions {
     double window_s = 1.0; // variance window when the recording has timestamps
     size_t window_samples = 0; // overrides window_s; used as 100 when there are no timestamps
     double min_interval_s = 1.0; // shortest still interval kept (timestamps)
-    size_t min_interval_samples = 0; // overrides min_interval_s; equal to the window without timestamps
+    size_t min_interval_samples = 0; // overrides min_interval_s; two windows without timestamps
     // imu_tk's rule: the first `init_still_s` seconds are still, the threshold is `multiplier` x their
     // windowed variance. When 0, the threshold is `multiplier` x the 10 % quantile of the windowed variance.
     double init_still_s = 0;
     double multiplier = 4.0;
+    double quantile = 0.10; // of the windowed variance, for the rule above
+    // With few samples per window (low rates) the multiplier grows with the spread of a window's variance
+    // (1.5 x its 99.99 % to 10 % quantile ratio), so that still windows are not lost to chance.
     // A still window's spread cannot exceed this many times the white-noise level learnt from sample to
     // sample differences; this is what rejects slow continuous motion.
     double max_noise_ratio = 3.0;
