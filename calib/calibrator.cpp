@@ -79,6 +79,25 @@ std::string face_list(const std::array<std::optional<size_t>, 6>& faces, bool pr
     return out.empty() ? "none" : out;
 }
 
+StaticInterval interval_of(const Recording& rec, size_t begin, size_t end)
+{
+    StaticInterval iv;
+    iv.begin = begin;
+    iv.end = end;
+    iv.count = end - begin;
+    const Vec3 origin = rec.h[begin];
+    Vec3 sum = Vec3::Zero(), sq = Vec3::Zero();
+    for (size_t i = begin; i < end; ++i) {
+        const Vec3 d = rec.h[i] - origin;
+        sum += d;
+        sq += d.cwiseProduct(d);
+    }
+    const double n = static_cast<double>(iv.count);
+    iv.mean = origin + sum / n;
+    iv.spread = (sq / n - (sum / n).cwiseProduct(sum / n)).cwiseMax(0.0).cwiseSqrt();
+    return iv;
+}
+
 std::vector<Vec3> calibrated_directions(const PreparedData& data, const Coefficients& c)
 {
     std::vector<Vec3> dirs;
@@ -102,6 +121,19 @@ std::string_view method_name(Method method)
         break;
     }
     return "auto";
+}
+
+std::string_view parameter_state_name(ParameterState state)
+{
+    switch (state) {
+    case ParameterState::held:
+        return "held";
+    case ParameterState::undetermined:
+        return "undetermined";
+    case ParameterState::fitted:
+        break;
+    }
+    return "fitted";
 }
 
 std::optional<Method> parse_method(std::string_view name)
@@ -155,20 +187,118 @@ Result<PreparedData> prepare(const Recording& rec, const CalibrationOptions& opt
     if (a.saturated > 0)
         data.warnings.push_back(std::to_string(a.saturated) + " saturated samples excluded");
 
-    if (a.intervals.empty())
+    if (a.intervals.empty() && rec.known_poses.empty())
         return refuse(rec.source + ": no still interval of at least " + std::to_string(a.min_length)
             + " samples found in " + std::to_string(rec.size())
             + " (the data moves throughout, e.g. a continuous rotation): " + kPoseAdvice);
 
+    // Known poses (a guided session's captures) are the intervals, each named by the pose asked for; a
+    // capture holding a saturated sample keeps the detected intervals inside it instead.
+    std::vector<std::optional<Vec3>> asked(a.intervals.size());
+    if (!rec.known_poses.empty()) {
+        std::vector<StaticInterval> intervals;
+        asked.clear();
+        for (const KnownPose& k : rec.known_poses) {
+            const size_t end = std::min(k.end, rec.size());
+            if (k.begin >= end)
+                continue;
+            const bool clean
+                = std::none_of(data.analysis.saturated_mask.begin() + static_cast<std::ptrdiff_t>(k.begin),
+                    data.analysis.saturated_mask.begin() + static_cast<std::ptrdiff_t>(end),
+                    [](bool b) { return b; });
+            if (clean) {
+                intervals.push_back(interval_of(rec, k.begin, end));
+                asked.emplace_back(k.direction);
+                continue;
+            }
+            for (const StaticInterval& iv : a.intervals)
+                if (iv.begin >= k.begin && iv.end <= end) {
+                    intervals.push_back(iv);
+                    asked.emplace_back(k.direction);
+                }
+        }
+        data.analysis.intervals = std::move(intervals);
+        data.analysis.still_samples = 0;
+        for (const StaticInterval& iv : data.analysis.intervals)
+            data.analysis.still_samples += iv.count;
+    }
     for (const StaticInterval& iv : a.intervals) {
         data.means.add(iv.mean, static_cast<double>(iv.count));
         for (size_t i = iv.begin; i < iv.end; ++i)
             data.static_samples.add(rec.h[i], 1.0);
     }
-    data.estimate = estimate_from_data(data.means);
+    if (a.intervals.empty())
+        return refuse(rec.source + ": none of the captured poses is usable (saturated): " + kPoseAdvice);
+
+    // A first look that needs no calibration: the sphere through the interval means (|h - c|^2 = r^2,
+    // linear in c and r^2 - |c|^2), robust to the bias, to a missing face and to a pose held twice, gives
+    // directions good enough to tell poses apart and to name faces (the scale factors differ by a few
+    // percent, a few degrees at most). The ellipsoid fit of the means is the better start, but only where
+    // nine or more distinct poses determine it: on six faces it is degenerate and names faces wrongly.
+    Vec3 centre = Vec3::Zero();
+    double sphere_radius = 0;
+    {
+        const auto m = static_cast<Eigen::Index>(a.intervals.size());
+        Vec3 mean = Vec3::Zero();
+        for (const StaticInterval& iv : a.intervals)
+            mean += iv.mean;
+        mean /= static_cast<double>(m);
+        double spread = 0;
+        for (const StaticInterval& iv : a.intervals)
+            spread = std::max(spread, (iv.mean - mean).norm());
+        spread = spread > 0 ? spread : 1.0;
+        Eigen::MatrixXd A(m, 4);
+        Eigen::VectorXd y(m);
+        for (Eigen::Index i = 0; i < m; ++i) {
+            const Vec3 q = (a.intervals[static_cast<size_t>(i)].mean - mean) / spread;
+            A.row(i) << 2 * q.x(), 2 * q.y(), 2 * q.z(), 1;
+            y(i) = q.squaredNorm();
+        }
+        const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeThinU | Eigen::ComputeThinV);
+        const Eigen::Vector4d x = svd.solve(y);
+        const double r2 = x(3) + x.head<3>().squaredNorm();
+        if (m >= 4 && svd.singularValues()(3) > 1e-6 * svd.singularValues()(0) && r2 > 0) {
+            centre = mean + spread * x.head<3>();
+            sphere_radius = spread * std::sqrt(r2);
+        } else {
+            centre = mean;
+            sphere_radius = spread;
+        }
+    }
+    const Vec3 half_range = Vec3::Constant(sphere_radius);
+    std::vector<Vec3> first_look;
+    for (const StaticInterval& iv : a.intervals)
+        first_look.push_back((iv.mean - centre).cwiseQuotient(half_range).normalized());
+    const size_t first_poses = distinct_directions(first_look, options.distinct_pose_deg).size();
+    if (first_poses >= options.min_poses)
+        data.estimate = estimate_from_data(data.means);
+    if (!data.estimate.from_ellipsoid) {
+        data.estimate = InitialEstimate {};
+        data.estimate.centre = centre;
+        data.estimate.coefficients.b = centre;
+        data.estimate.coefficients.K = half_range.cwiseInverse().asDiagonal();
+        double r = 0;
+        for (size_t i = 0; i < data.means.size(); ++i)
+            r += data.means.w[i] * (data.means.point(i) - centre).norm();
+        data.estimate.radius = r / data.means.total_weight();
+    }
     for (const StaticInterval& iv : a.intervals)
         data.directions.push_back(data.estimate.coefficients.apply(iv.mean).normalized());
     data.poses = distinct_directions(data.directions, options.distinct_pose_deg).size();
+
+    // Faces: those asked for when the recording says which pose each interval is (the longest capture of
+    // each face), else the interval closest to each face axis.
+    data.faces_known = std::all_of(asked.begin(), asked.end(), [](const auto& d) { return d.has_value(); })
+        && !asked.empty();
+    if (data.faces_known) {
+        for (size_t i = 0; i < asked.size(); ++i)
+            for (size_t f = 0; f < 6; ++f)
+                if (asked[i]->normalized().dot(kSixFaceDirections[f]) > 0.9998
+                    && (!data.faces[f] || a.intervals[i].count > a.intervals[*data.faces[f]].count))
+                    data.faces[f] = i;
+    } else {
+        data.faces = find_six_faces(data.directions, options.face_tolerance_deg);
+    }
 
     // Units: as given, else from the radius (1 g, 9.8 m/s^2, or counts).
     data.units = rec.units;
@@ -230,7 +360,8 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
     const Gauge gauge = options.method == Method::pso12 || options.method == Method::six_position
         ? Gauge::full
         : Gauge::symmetric;
-    const auto faces = find_six_faces(data.directions, options.face_tolerance_deg);
+    std::vector<bool> free_parameters; // empty: every parameter of the gauge is fitted
+    const auto& faces = data.faces;
     res.faces_found = static_cast<int>(
         std::count_if(faces.begin(), faces.end(), [](const auto& f) { return f.has_value(); }));
 
@@ -249,9 +380,13 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
             res.warnings.push_back("six-position uses 6 of the " + std::to_string(data.poses)
                 + " poses; six poses overfit, prefer auto");
     } else {
-        if (data.poses < options.min_poses)
+        const bool automatic = options.method == Method::automatic;
+        const size_t needed = automatic ? options.min_poses_auto : options.min_poses;
+        if (data.poses < needed)
             return refuse(data.source + ": only " + std::to_string(data.poses)
-                + " distinct still orientations (the fit needs at least " + std::to_string(options.min_poses)
+                + " distinct still orientations (" + std::string(method_name(options.method))
+                + " needs at least " + std::to_string(needed)
+                + (automatic ? ", the six faces at the least" : "; auto fits from six")
                 + "): " + kPoseAdvice);
         const std::vector<Vec3> distinct = distinct_directions(data.directions, options.distinct_pose_deg);
         const double cond = coverage_condition(distinct);
@@ -264,30 +399,85 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
             res.warnings.push_back("only " + std::to_string(data.poses) + " distinct poses; "
                 + std::to_string(options.recommended_poses) + " or more generalise better");
 
-        const FitPoints& points
-            = options.pso_fit_data == FitData::interval_means ? data.means : data.static_samples;
-        const Bounds bounds = search_bounds(gauge, data.estimate);
-        const PsoResult pso = minimize_pso(
-            [&](std::span<const double> p) { return fitness(points, from_parameters(gauge, p)); }, bounds,
-            options.pso, options.seed);
-        res.coefficients = from_parameters(gauge, pso.best);
-        res.iterations = pso.iterations;
-        res.evaluations = pso.evaluations;
-        if (!pso.stagnated)
-            res.warnings.push_back("PSO stopped at its iteration limit before stagnating");
+        if (data.poses >= options.min_poses || !automatic) {
+            const FitPoints& points
+                = options.pso_fit_data == FitData::interval_means ? data.means : data.static_samples;
+            const Bounds bounds = search_bounds(gauge, data.estimate);
+            const PsoResult pso = minimize_pso(
+                [&](std::span<const double> p) { return fitness(points, from_parameters(gauge, p)); }, bounds,
+                options.pso, options.seed);
+            res.coefficients = from_parameters(gauge, pso.best);
+            res.iterations = pso.iterations;
+            res.evaluations = pso.evaluations;
+            if (!pso.stagnated)
+                res.warnings.push_back("PSO stopped at its iteration limit before stagnating");
+        } else {
+            // Fewer poses than parameters: fit bias and scale, and of the cross terms only those the poses
+            // determine; hold the rest. The start is the closed form when the six faces are there.
+            Coefficients start = data.estimate.coefficients;
+            const bool six
+                = std::all_of(faces.begin(), faces.end(), [](const auto& f) { return f.has_value(); });
+            const bool at_six_position = six && options.hold_cross_terms_at_six_position;
+            if (six) {
+                std::array<Vec3, 6> h;
+                for (size_t f = 0; f < 6; ++f)
+                    h[f] = data.analysis.intervals[*faces[f]].mean;
+                start = six_position_closed_form(h);
+            }
+            std::vector<double> p = to_parameters(Gauge::symmetric, start);
+            if (!at_six_position)
+                p[6] = p[7] = p[8] = 0;
+            start = from_parameters(Gauge::symmetric, p);
+            free_parameters.assign(9, true);
+            free_parameters[6] = free_parameters[7] = free_parameters[8] = false;
+            // Greedily free the cross term that keeps the normal equations best conditioned, while the
+            // poses outnumber the free parameters and the conditioning stays good.
+            for (size_t added = 0; 6 + added < data.poses && added < 3; ++added) {
+                size_t best = 0;
+                double best_cond = std::numeric_limits<double>::infinity();
+                for (size_t k = 6; k < 9; ++k) {
+                    if (free_parameters[k])
+                        continue;
+                    std::vector<bool> trial = free_parameters;
+                    trial[k] = true;
+                    const double c = standard_errors(data.means, Gauge::symmetric, start, trial).condition;
+                    if (c < best_cond) {
+                        best_cond = c;
+                        best = k;
+                    }
+                }
+                if (!(best_cond <= options.warn_parameter_condition))
+                    break;
+                free_parameters[best] = true;
+            }
+            const std::vector<const char*> names = parameter_names(Gauge::symmetric);
+            std::string held;
+            for (size_t k = 6; k < 9; ++k)
+                if (!free_parameters[k])
+                    held += (held.empty() ? "" : ", ") + std::string(names[k]);
+            res.held_reason = held + " held at "
+                + (at_six_position ? "six-position's values (the six faces taken as square to gravity)"
+                                   : "zero (no cross-axis coupling)")
+                + ": " + std::to_string(data.poses)
+                + " distinct poses determine only the bias, the scale factors and the cross terms freed; add "
+                  "poses between the axes (edges and corners of a box) to fit all nine";
+            res.warnings.push_back(res.held_reason);
+            res.coefficients = start;
+        }
         if (options.method == Method::pso12)
             res.warnings.push_back(
                 "pso12: the rotation of K is undetermined (the fitness sees only |K (h - b)|, its "
                 "Jacobian has rank 9 of 12); magnitude is fitted, tilt is not");
 
-        if (options.method == Method::automatic) {
-            const PolishResult lm
-                = polish_levenberg_marquardt(data.static_samples, Gauge::symmetric, res.coefficients);
+        if (automatic) {
+            const PolishResult lm = polish_levenberg_marquardt(
+                data.static_samples, Gauge::symmetric, res.coefficients, 100, free_parameters);
             res.coefficients = lm.coefficients;
             res.iterations += lm.iterations;
             // Rotation onto the box frame: the six faces, else a known level pose.
             const std::vector<Vec3> dirs = calibrated_directions(data, res.coefficients);
-            const auto box_faces = find_six_faces(dirs, options.face_tolerance_deg);
+            const auto box_faces
+                = data.faces_known ? data.faces : find_six_faces(dirs, options.face_tolerance_deg);
             const bool all_faces = std::all_of(
                 box_faces.begin(), box_faces.end(), [](const auto& f) { return f.has_value(); });
             std::vector<Vec3> from, to;
@@ -351,7 +541,7 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
         const std::vector<double> p = to_parameters(Gauge::symmetric, res.coefficients);
         se_at = from_parameters(Gauge::symmetric, p);
     }
-    const ParameterErrors se = standard_errors(data.static_samples, se_gauge, se_at);
+    const ParameterErrors se = standard_errors(data.static_samples, se_gauge, se_at, free_parameters);
     if (options.method != Method::six_position && !(se.condition <= options.max_parameter_condition))
         return refuse(data.source + ": the poses leave part of K undetermined (condition number "
             + fmt(se.condition)
@@ -366,6 +556,9 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
     res.jacobian_rank = se.rank;
     res.parameters = parameter_count(se_gauge);
     res.parameter_names = parameter_names(se_gauge);
+    for (size_t i = 0; i < res.parameter_names.size(); ++i)
+        res.parameter_states.push_back(
+            free_parameters.empty() || free_parameters[i] ? ParameterState::fitted : ParameterState::held);
 
     for (const StaticInterval& iv : data.analysis.intervals) {
         IntervalResidual r;

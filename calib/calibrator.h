@@ -2,6 +2,7 @@
 // (six-position, pso, pso12, auto) behind one call.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -35,7 +36,13 @@ struct CalibrationOptions {
     FitData pso_fit_data = FitData::interval_means;
     double face_tolerance_deg = 15.0; // how far an interval may lie from a face axis and count as that face
     double distinct_pose_deg = 10.0; // poses closer than this count as one
-    size_t min_poses = 9; // the 9-parameter fit needs at least 9 distinct poses
+    size_t min_poses = 9; // the 9-parameter fit (pso, pso12; auto fits all nine from here up)
+    // auto from this many distinct poses: bias and scale are fitted, the cross terms the poses cannot
+    // determine are held (six magnitudes determine at most six parameters).
+    size_t min_poses_auto = 6;
+    // What held cross terms are held at: six-position's (square placement assumed) when the six faces are
+    // among the poses, else zero.
+    bool hold_cross_terms_at_six_position = true;
     size_t recommended_poses = 12;
     double max_pose_condition = 100.0; // condition number of the poses' direction covariance
     double max_saturated_fraction = 0.05;
@@ -57,6 +64,9 @@ struct IntervalResidual {
     double std_magnitude = 0; // std of |g| within the interval, g
 };
 
+enum class ParameterState { fitted, held, undetermined };
+std::string_view parameter_state_name(ParameterState state); // "fitted", "held", "undetermined"
+
 struct CalibrationResult {
     Method method = Method::automatic;
     Coefficients coefficients;
@@ -67,7 +77,9 @@ struct CalibrationResult {
     double mag_mean_after = 0;
     std::vector<IntervalResidual> intervals;
     std::vector<const char*> parameter_names;
-    std::vector<double> standard_errors; // per parameter, from sigma^2 (J^T J)^+ at the optimum
+    std::vector<double> standard_errors; // per parameter, from sigma^2 (J^T J)^+ at the optimum; 0 if held
+    std::vector<ParameterState> parameter_states; // per parameter
+    std::string held_reason; // why parameters were held, and at what; empty when none was
     int jacobian_rank = 0;
     double parameter_condition = 0; // of the column-scaled J^T J (non-null part)
     int parameters = 0;
@@ -97,6 +109,10 @@ struct PreparedData {
     FitPoints static_samples; // every sample used, weight 1
     InitialEstimate estimate;
     std::vector<Vec3> directions; // per interval, from the initial estimate
+    // Interval of each face (the paper's order, kSixFaceDirections): from the recording's known poses
+    // when it has them (`faces_known`), else the interval whose direction lies closest to the face axis.
+    std::array<std::optional<size_t>, 6> faces {};
+    bool faces_known = false;
     size_t poses = 0;
     Units units = Units::unknown;
     Vec3 raw_offset = Vec3::Zero();

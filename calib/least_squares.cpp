@@ -58,8 +58,26 @@ void normal_equations(const FitPoints& points, Gauge gauge, const Coefficients& 
 
 } // namespace
 
-PolishResult polish_levenberg_marquardt(
-    const FitPoints& points, Gauge gauge, const Coefficients& start, int max_iterations)
+namespace {
+
+// Held parameters: their rows and columns of the normal equations become the identity's, their gradient 0.
+void hold(const std::vector<bool>& free, MatX& jtj, VecX& jtr)
+{
+    for (size_t i = 0; i < free.size(); ++i) {
+        if (free[i])
+            continue;
+        const auto k = static_cast<Eigen::Index>(i);
+        jtj.row(k).setZero();
+        jtj.col(k).setZero();
+        jtj(k, k) = 1;
+        jtr(k) = 0;
+    }
+}
+
+} // namespace
+
+PolishResult polish_levenberg_marquardt(const FitPoints& points, Gauge gauge, const Coefficients& start,
+    int max_iterations, const std::vector<bool>& free)
 {
     PolishResult out;
     std::vector<double> p = to_parameters(gauge, start);
@@ -69,6 +87,7 @@ PolishResult polish_levenberg_marquardt(
     VecX jtr;
     double f = 0;
     normal_equations(points, gauge, c, true, jtj, jtr, f);
+    hold(free, jtj, jtr);
     double lambda = 1e-3;
     for (int it = 0; it < max_iterations; ++it) {
         out.iterations = it + 1;
@@ -91,6 +110,7 @@ PolishResult polish_levenberg_marquardt(
                 improved = true;
                 const double prev = f;
                 normal_equations(points, gauge, c, true, jtj, jtr, f);
+                hold(free, jtj, jtr);
                 if (gain <= 1e-15 * prev + 1e-30) {
                     out.converged = true;
                     out.coefficients = c;
@@ -111,14 +131,24 @@ PolishResult polish_levenberg_marquardt(
     return out;
 }
 
-ParameterErrors standard_errors(const FitPoints& points, Gauge gauge, const Coefficients& c)
+ParameterErrors standard_errors(
+    const FitPoints& points, Gauge gauge, const Coefficients& c, const std::vector<bool>& free)
 {
     ParameterErrors out;
-    const int np = parameter_count(gauge);
-    MatX jtj;
-    VecX jtr;
+    const int all = parameter_count(gauge);
+    MatX full;
+    VecX jtr_full;
     double mean_sq = 0;
-    normal_equations(points, gauge, c, false, jtj, jtr, mean_sq);
+    normal_equations(points, gauge, c, false, full, jtr_full, mean_sq);
+    std::vector<int> index;
+    for (int i = 0; i < all; ++i)
+        if (free.empty() || free[static_cast<size_t>(i)])
+            index.push_back(i);
+    const int np = static_cast<int>(index.size());
+    MatX jtj(np, np);
+    for (int r = 0; r < np; ++r)
+        for (int col = 0; col < np; ++col)
+            jtj(r, col) = full(index[static_cast<size_t>(r)], index[static_cast<size_t>(col)]);
     const auto n = static_cast<double>(points.size());
     // Equilibrate so that the rank does not depend on the units of b and K.
     VecX scale(np);
@@ -146,8 +176,10 @@ ParameterErrors standard_errors(const FitPoints& points, Gauge gauge, const Coef
     const double sigma2 = mean_sq * n / dof;
     out.sigma = std::sqrt(sigma2);
     // jtj is the mean over samples, so the covariance is sigma^2 (n jtj)^+.
+    out.standard_error.assign(static_cast<size_t>(all), 0.0);
     for (int i = 0; i < np; ++i)
-        out.standard_error.push_back(std::sqrt(std::max(0.0, sigma2 * pinv(i, i) / n)));
+        out.standard_error[static_cast<size_t>(index[static_cast<size_t>(i)])]
+            = std::sqrt(std::max(0.0, sigma2 * pinv(i, i) / n));
     return out;
 }
 

@@ -16,8 +16,9 @@ struct PolishResult {
 
 // Minimises fitness(points, .) from `start` over the parameters of `gauge`. Residuals are
 // sqrt(w_n / sum w) (|g_n| - 1), so their sum of squares is the paper's O(p).
-PolishResult polish_levenberg_marquardt(
-    const FitPoints& points, Gauge gauge, const Coefficients& start, int max_iterations = 100);
+// `free` (one flag per parameter, empty: all free) holds the others at their values in `start`.
+PolishResult polish_levenberg_marquardt(const FitPoints& points, Gauge gauge, const Coefficients& start,
+    int max_iterations = 100, const std::vector<bool>& free = {});
 
 struct ParameterErrors {
     std::vector<double> standard_error; // one per parameter of the gauge, sigma^2 (J^T J)^+
@@ -29,6 +30,8 @@ struct ParameterErrors {
 };
 
 // At the optimum `c`, over `points` taken as independent samples (weights ignored).
-ParameterErrors standard_errors(const FitPoints& points, Gauge gauge, const Coefficients& c);
+// Only the parameters flagged in `free` (empty: all) are estimated; held ones get a standard error of 0.
+ParameterErrors standard_errors(
+    const FitPoints& points, Gauge gauge, const Coefficients& c, const std::vector<bool>& free = {});
 
 } // namespace acceld::calib

@@ -18,11 +18,20 @@ std::string_view units_name(Units units);
 // Parses "counts", "lsb", "g", "m/s^2", "m/s2", "mps2" (case-insensitive); unknown otherwise.
 Units parse_units(std::string_view text);
 
+// A stretch of samples [begin, end) that whoever recorded them knows to be still in a known orientation
+// (a guided session's capture of the pose it asked for): the fit takes it as one interval and names its
+// face from `direction` (ideal specific force, sensor frame) instead of guessing from the data.
+struct KnownPose {
+    size_t begin = 0, end = 0;
+    Eigen::Vector3d direction = Eigen::Vector3d::Zero();
+};
+
 struct Recording {
     std::string source; // file name, for messages
     std::vector<double> t; // seconds; empty when the file has no time column
     std::vector<Eigen::Vector3d> h; // raw values, one per sample, in the file's units
     Units units = Units::unknown; // from the header ("ax (g)") or the caller
+    std::vector<KnownPose> known_poses; // empty for a file: then detection finds the poses
     size_t size() const { return h.size(); }
     bool has_time() const { return !t.empty(); }
 };

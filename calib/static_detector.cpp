@@ -197,17 +197,20 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
     std::vector<char> still(starts);
     std::vector<double> still_variances;
     for (size_t k = 0; k < starts; ++k) {
-        still[k] = wv[k] <= out.threshold && sat[k + w] == sat[k] && (noise_total == 0 || trend_sq(k) <= max_trend_sq);
+        still[k] = wv[k] <= out.threshold && sat[k + w] == sat[k]
+            && (noise_total == 0 || trend_sq(k) <= max_trend_sq);
         if (still[k])
             still_variances.push_back(wv[k]);
     }
     // Samples at an interval's ends that stand out from it by more than about 4 sigma are the start of a
     // move. Sigma comes from the still windows themselves (first differences overstate it at low rates,
     // where most differences span a move).
-    const double still_noise = quantile(still_variances, 0.5) * static_cast<double>(w) / static_cast<double>(w - 1);
+    const double still_noise
+        = quantile(still_variances, 0.5) * static_cast<double>(w) / static_cast<double>(w - 1);
     const double trim_sq = 6.0 * std::max(still_noise, step_sq);
     auto add_interval = [&](size_t i, size_t j) {
-        auto mean_of = [&](size_t a, size_t b) { return Vec3(origin + (s1[b] - s1[a]) / static_cast<double>(b - a)); };
+        auto mean_of
+            = [&](size_t a, size_t b) { return Vec3(origin + (s1[b] - s1[a]) / static_cast<double>(b - a)); };
         while (j - i > out.min_length && trim_sq > 0) {
             const Vec3 mean = mean_of(i, j);
             const bool head = (rec.h[i] - mean).squaredNorm() > trim_sq;

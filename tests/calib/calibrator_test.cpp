@@ -1,4 +1,7 @@
 // The engine on synthetic recordings with a known truth: each method, each refusal, the result's fields.
+#include <algorithm>
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "calib/calibrator.h"
@@ -133,14 +136,53 @@ TEST(Calibrator, AutoWithALevelPoseAndNoFacesAlignsThatPose)
 TEST(Calibrator, RefusesTooFewDistinctPoses)
 {
     const auto truth = testing::example_truth();
-    const auto rec = testing::synthetic_recording(truth, testing::box_poses(8), 0.75, 15);
+    const auto rec = testing::synthetic_recording(truth, testing::box_poses(5), 0.75, 15);
     auto r = calibrate(rec, {});
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code(), kRefused);
-    EXPECT_NE(r.error().message().find("only 8 distinct still orientations"), std::string::npos)
+    EXPECT_NE(r.error().message().find("only 5 distinct still orientations (auto needs at least 6"),
+        std::string::npos)
         << r.error().message();
     EXPECT_NE(r.error().message().find("at least 12 different orientations, including the six faces"),
         std::string::npos);
+    // The 9-parameter swarm needs nine; it says that auto fits from six.
+    CalibrationOptions pso;
+    pso.method = Method::pso;
+    auto p = calibrate(testing::synthetic_recording(truth, testing::box_poses(8), 0.75, 15), pso);
+    ASSERT_FALSE(p.ok());
+    EXPECT_NE(p.error().message().find(
+                  "only 8 distinct still orientations (pso needs at least 9; auto fits from six"),
+        std::string::npos)
+        << p.error().message();
+}
+
+TEST(Calibrator, AutoFromSixToEightPosesFitsWhatTheyDetermineAndSaysWhatIsHeld)
+{
+    const auto truth = testing::example_truth();
+    for (size_t n : { 6u, 7u, 8u }) {
+        const auto rec = testing::synthetic_recording(truth, testing::box_poses(n), 0.75, 15);
+        auto r = calibrate(rec, {});
+        ASSERT_TRUE(r.ok()) << r.error().message();
+        size_t fitted = 0, held = 0;
+        for (ParameterState s : r->parameter_states) {
+            fitted += s == ParameterState::fitted ? 1 : 0;
+            held += s == ParameterState::held ? 1 : 0;
+        }
+        EXPECT_EQ(fitted + held, 9u);
+        EXPECT_LE(fitted, n); // never more parameters than poses
+        EXPECT_GE(fitted, 6u); // bias and scale always
+        EXPECT_NE(r->held_reason.find("held at six-position's values"), std::string::npos) << r->held_reason;
+        EXPECT_NE(std::find(r->warnings.begin(), r->warnings.end(), r->held_reason), r->warnings.end());
+        EXPECT_TRUE(r->rotation_aligned);
+        for (size_t i = 0; i < 9; ++i)
+            if (r->parameter_states[i] == ParameterState::held)
+                EXPECT_EQ(r->standard_errors[i], 0.0);
+            else
+                EXPECT_GT(r->standard_errors[i], 0.0);
+        // Exact magnitudes on the captured poses: the fit leaves only the noise.
+        EXPECT_LT(r->mag_std_after, 0.005);
+        std::printf("%zu poses: %zu fitted, %zu held; std |g| %.5f g\n", n, fitted, held, r->mag_std_after);
+    }
 }
 
 TEST(Calibrator, RefusesPosesConfinedToACap)

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <Eigen/Dense>
+#include <Eigen/Geometry>
 
 #include "calib/model.h"
 #include "calib/recording.h"
@@ -90,6 +91,57 @@ inline Recording from_sim(const std::vector<sim::RecordedSample>& samples, const
         rec.h.push_back(s.counts);
     }
     return rec;
+}
+
+// The six faces as a person places them: each turned by `deg` about a random axis square to it.
+inline std::vector<Vec3> hand_placed_faces(double deg, uint64_t seed)
+{
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> n01(0.0, 1.0);
+    std::vector<Vec3> out;
+    for (const Vec3& f : six_faces()) {
+        Vec3 axis = f.cross(Vec3(n01(rng), n01(rng), n01(rng))).normalized();
+        out.push_back(Eigen::AngleAxisd(deg * 3.14159265358979 / 180.0, axis) * f);
+    }
+    return out;
+}
+
+// `motion` sampled at `rate_hz` through `model`'s h = b + M g (counts at the model's scale), with white
+// noise of `noise_g` per axis, then given in `units`: counts (rounded to whole counts), g or m/s^2 (not
+// rounded). Returns the truth per sample alongside.
+struct SampledRecording {
+    Recording rec;
+    std::vector<bool> is_static;
+    std::vector<Vec3> truth_g;
+    double per_g = 1; // raw units per g of the output
+};
+inline SampledRecording sample_motion(const sim::Motion& motion, const sim::ErrorModel& model, double rate_hz,
+    double seconds, double noise_g, Units units, uint64_t seed)
+{
+    SampledRecording out;
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> n01(0.0, 1.0);
+    const double counts_per_g = model.scale.mean();
+    const double unit = units == Units::counts ? 1.0
+        : units == Units::g                    ? 1.0 / counts_per_g
+                                               : 9.80665 / counts_per_g;
+    out.per_g = counts_per_g * unit;
+    out.rec.source = "simulated";
+    out.rec.units = units;
+    const auto n = static_cast<size_t>(seconds * rate_hz);
+    for (size_t k = 0; k < n; ++k) {
+        const double t = static_cast<double>(k) / rate_hz;
+        const auto t_ns = static_cast<int64_t>(std::llround(t * 1e9));
+        const Vec3 g = motion.specific_force_g(t_ns);
+        Vec3 h = model.apply(g) + noise_g * counts_per_g * Vec3(n01(rng), n01(rng), n01(rng));
+        if (units == Units::counts)
+            h = h.array().round().matrix();
+        out.rec.t.push_back(t);
+        out.rec.h.push_back(h * unit);
+        out.is_static.push_back(motion.is_static(t_ns));
+        out.truth_g.push_back(g);
+    }
+    return out;
 }
 
 } // namespace acceld::calib::testing

@@ -1,0 +1,121 @@
+// Six faces placed by hand, the common real recording: auto against the 9-parameter optimum of the same
+// still samples (|g|) and against six-position (tilt over the paper's sweeps), across placement error, rate
+// and units. Each case prints its figures.
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "calib/calibrator.h"
+#include "calib/least_squares.h"
+#include "tests/calib/synthetic.h"
+
+namespace acceld::calib {
+namespace {
+
+struct TiltRms {
+    double pitch = 0, roll = 0;
+};
+
+// RMS pitch and roll error over the still samples of the paper's three sweeps.
+TiltRms sweep_tilt(const std::vector<sim::RecordedSample>& sweeps, const Coefficients& counts_coefficients)
+{
+    double sp = 0, sr = 0;
+    size_t n = 0;
+    for (const auto& s : sweeps) {
+        if (!s.is_static)
+            continue;
+        const Tilt m = tilt_of(counts_coefficients.apply(s.counts)), t = tilt_of(s.truth_g);
+        double dr = m.roll_deg - t.roll_deg;
+        dr -= 360.0 * std::round(dr / 360.0);
+        sp += (m.pitch_deg - t.pitch_deg) * (m.pitch_deg - t.pitch_deg);
+        sr += dr * dr;
+        ++n;
+    }
+    return { std::sqrt(sp / static_cast<double>(n)), std::sqrt(sr / static_cast<double>(n)) };
+}
+
+TEST(SixPoseAcceptance, AutoOnHandPlacedFacesReachesTheOptimumAndTiltsNoWorseThanSixPosition)
+{
+    std::printf(
+        "| placement (deg) | rate (Hz) | units | std abs(g) auto / 9-par. optimum | ratio (<= 1.05) | "
+        "six-position ratio | pitch RMS auto / six-pos. (deg) | roll RMS auto / six-pos. (deg) | held |\n");
+    double worst_ratio = 0, sum_auto = 0, sum_six = 0;
+    int case_index = 0, better = 0;
+    for (const double placement : { 1.0, 3.0, 5.0 }) {
+        for (const double rate : { 5.0, 40.0, 200.0 }) {
+            for (const Units units : { Units::counts, Units::g, Units::m_per_s2 }) {
+                const uint64_t seed = 100 + static_cast<uint64_t>(case_index++);
+                const sim::ErrorModel model = sim::ErrorModel::paper_like(seed);
+                sim::PoseSequence::Options o;
+                o.hold_s = 8.0;
+                o.move_s = 2.0;
+                o.loop = false;
+                o.tremor_g = 0.02;
+                o.tremor_seed = seed;
+                const sim::PoseSequence faces(testing::hand_placed_faces(placement, seed), o);
+                const auto sampled
+                    = testing::sample_motion(faces, model, rate, faces.period_s() + 1.0, 0.002, units, seed);
+                CalibrationOptions options;
+                auto data = prepare(sampled.rec, options);
+                ASSERT_TRUE(data.ok()) << data.error().message();
+                auto automatic = fit(data.value(), options);
+                ASSERT_TRUE(automatic.ok()) << automatic.error().message();
+                options.method = Method::six_position;
+                auto six = fit(data.value(), options);
+                ASSERT_TRUE(six.ok()) << six.error().message();
+
+                // The 9-parameter optimum of these samples, by LM from the truth (in the recording's units).
+                const double unit = sampled.per_g / model.scale.mean(); // output units per count
+                Coefficients truth;
+                truth.K = model.true_K() / unit;
+                truth.b = model.true_b() * unit;
+                const PolishResult optimum
+                    = polish_levenberg_marquardt(data->static_samples, Gauge::symmetric, truth);
+                const double floor = magnitude_stats(data->static_samples, optimum.coefficients).std;
+                const double ratio = automatic->mag_std_after / floor;
+                const double six_ratio = six->mag_std_after / floor;
+                worst_ratio = std::max(worst_ratio, ratio);
+
+                const sim::TiltSweep sweep(2.0, 1.0, false);
+                const auto sweeps = sim::record(sweep, model, 100.0, sweep.period_s() + 1.0, seed + 1000);
+                auto in_counts = [&](Coefficients c) {
+                    c.K *= unit;
+                    c.b /= unit;
+                    return c;
+                };
+                const TiltRms a = sweep_tilt(sweeps, in_counts(automatic->coefficients));
+                const TiltRms s = sweep_tilt(sweeps, in_counts(six->coefficients));
+                int held = 0;
+                for (ParameterState p : automatic->parameter_states)
+                    held += p == ParameterState::held ? 1 : 0;
+                std::printf(
+                    "| %.0f | %.0f | %s | %.5f / %.5f | %.4f | %.3f | %.3f / %.3f | %.3f / %.3f | %d |\n",
+                    placement, rate, std::string(units_name(units)).c_str(), automatic->mag_std_after, floor,
+                    ratio, six_ratio, a.pitch, s.pitch, a.roll, s.roll, held);
+                EXPECT_EQ(automatic->intervals.size(), 6u);
+                EXPECT_EQ(automatic->faces_found, 6);
+                EXPECT_TRUE(automatic->rotation_aligned);
+                EXPECT_EQ(held, 3); // the three cross terms
+                EXPECT_FALSE(automatic->held_reason.empty());
+                EXPECT_LE(ratio, 1.05);
+                // Six faces cannot determine the cross terms or the rotation: both methods take them from
+                // the faces assumed square, and on one recording the chance errors of six-position may
+                // cancel. auto corrects its bias and scale: better over the matrix, never much worse.
+                EXPECT_LE(a.pitch, 1.25 * s.pitch);
+                EXPECT_LE(a.roll, 1.25 * s.roll);
+                sum_auto += a.pitch * a.pitch + a.roll * a.roll;
+                sum_six += s.pitch * s.pitch + s.roll * s.roll;
+                better += a.pitch <= s.pitch && a.roll <= s.roll ? 1 : 0;
+            }
+        }
+    }
+    std::printf("worst ratio to the optimum: %.4f; tilt RMS over the matrix auto %.3f deg, six-position %.3f "
+                "deg; auto no worse in both pitch and roll on %d of %d recordings\n",
+        worst_ratio, std::sqrt(sum_auto / (2.0 * case_index)), std::sqrt(sum_six / (2.0 * case_index)),
+        better, case_index);
+    EXPECT_LE(sum_auto, sum_six);
+}
+
+} // namespace
+} // namespace acceld::calib
