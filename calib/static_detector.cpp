@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
+#include <utility>
 
 namespace acceld::calib {
 namespace {
@@ -24,6 +26,13 @@ void mark_pileups(const Recording& rec, std::vector<bool>& mask)
 {
     const size_t n = rec.size();
     for (int axis = 0; axis < 3; ++axis) {
+        // Quantised data whose noise is below one step repeats its values, at a quiet pose on an axis'
+        // extreme as much as anywhere: a repeated extreme says nothing there.
+        size_t repeats = 0;
+        for (size_t i = 1; i < n; ++i)
+            repeats += rec.h[i](axis) == rec.h[i - 1](axis) ? 1 : 0;
+        if (2 * repeats > n)
+            continue;
         std::map<double, size_t> counts;
         double lo = rec.h[0](axis), hi = lo;
         for (const Vec3& h : rec.h) {
@@ -186,10 +195,11 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
     // three samples at 1 Hz is one window, and a sample near a hold's end is still even though the window
     // centred on it reaches into the motion. Adjacent chains are separate poses.
     // Slow motion shows as a trend more than as variance: the means of a still window's two halves differ
-    // by noise alone, |d|^2 ~ (2 sigma^2 / half) chi^2_3, here held under chi^2_3 = 25 (p ~ 2e-5).
+    // by noise alone, |d|^2 ~ (2 sigma^2 / half) chi^2_3, here held under chi^2_3 = 50 (p ~ 1e-10: a long
+    // recording has millions of overlapping windows).
     const size_t half = w / 2;
     const double noise_total = std::max(out.noise_variance, step_sq);
-    const double max_trend_sq = 25.0 * 2.0 * (noise_total / 3.0) / static_cast<double>(half);
+    const double max_trend_sq = 50.0 * 2.0 * (noise_total / 3.0) / static_cast<double>(half);
     auto trend_sq = [&](size_t k) {
         return ((s1[k + w] - s1[k + w - half]) - (s1[k + half] - s1[k])).squaredNorm()
             / static_cast<double>(half * half);
@@ -233,8 +243,11 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
         out.still_samples += iv.count;
         out.intervals.push_back(iv);
     };
+    // Chains whose windows share samples and agree in their mean are one pose (a window at a hold's edge
+    // may pass by chance, with failing ones between it and the rest of the hold); other chains are two,
+    // sharing no sample.
     size_t s = 0;
-    size_t last_end = 0;
+    std::optional<std::pair<size_t, size_t>> pending;
     while (s < starts) {
         if (!still[s]) {
             ++s;
@@ -243,11 +256,22 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
         size_t e = s;
         while (e + 1 < starts && still[e + 1])
             ++e;
-        // A chain that begins inside the previous one's last window would share samples with it.
-        add_interval(std::max(s, last_end), e + w);
-        last_end = e + w;
+        auto mean_of = [&](size_t a, size_t b) { return Vec3((s1[b] - s1[a]) / static_cast<double>(b - a)); };
+        if (pending && s < pending->second
+            && (mean_of(pending->first, pending->second) - mean_of(s, e + w)).squaredNorm() <= trim_sq) {
+            pending->second = e + w;
+        } else if (pending && s < pending->second) {
+            add_interval(pending->first, s);
+            pending = std::make_pair(pending->second, e + w);
+        } else {
+            if (pending)
+                add_interval(pending->first, pending->second);
+            pending = std::make_pair(s, e + w);
+        }
         s = e + 1;
     }
+    if (pending)
+        add_interval(pending->first, pending->second);
     return out;
 }
 

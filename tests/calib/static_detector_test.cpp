@@ -1,6 +1,8 @@
 // Static detection: intervals found where the device is still, moving and saturated samples kept out.
 #include <gtest/gtest.h>
 
+#include "calib/calibrator.h"
+#include "calib/six_position.h"
 #include "calib/static_detector.h"
 #include "tests/calib/synthetic.h"
 
@@ -93,6 +95,71 @@ TEST(StaticDetector, RefusesARecordingShorterThanOneWindow)
     auto a = detect_static_intervals(rec, {});
     ASSERT_FALSE(a.ok());
     EXPECT_NE(a.error().message().find("fewer than one detection window"), std::string::npos);
+}
+
+} // namespace
+} // namespace acceld::calib
+
+namespace acceld::calib {
+namespace {
+
+// The corners of what people record, on the simulator's physics: 1 Hz to 3200 Hz, 0.5 mg (averaged) to
+// 6 mg (a noisy part, unfiltered) of noise, counts (rounded), g and m/s^2, holds of 3 s. Every hold is
+// found once, nothing else is, and each of the six faces is named.
+TEST(StaticDetector, FindsEveryHoldAndNamesEveryFaceAcrossRatesNoiseAndUnits)
+{
+    std::vector<Vec3> poses = testing::six_faces();
+    for (const Vec3& edge : { Vec3(1, 1, 0), Vec3(0, -1, 1), Vec3(-1, 0, -1), Vec3(1, 0, 1) })
+        poses.push_back(edge.normalized());
+    int case_index = 0;
+    for (const double rate : { 1.0, 5.0, 40.0, 200.0, 3200.0 }) {
+        for (const double noise : { 0.0005, 0.002, 0.006 }) {
+            for (const Units units : { Units::counts, Units::g, Units::m_per_s2 }) {
+                const uint64_t seed = 300 + static_cast<uint64_t>(case_index++);
+                sim::PoseSequence::Options o;
+                o.hold_s = 3.0;
+                o.move_s = 1.5;
+                o.loop = false;
+                o.tremor_g = 0.02;
+                o.tremor_seed = seed;
+                const sim::PoseSequence motion(poses, o);
+                const auto s = testing::sample_motion(motion, sim::ErrorModel::paper_like(seed), rate,
+                    motion.period_s() + 1.0, noise, units, seed);
+                SCOPED_TRACE(
+                    ::testing::Message() << rate << " Hz, " << noise * 1000 << " mg, " << units_name(units));
+                auto data = prepare(s.rec, {});
+                ASSERT_TRUE(data.ok()) << data.error().message();
+                const auto& intervals = data->analysis.intervals;
+                EXPECT_EQ(intervals.size(), poses.size());
+                // Each interval lies in one hold: its mean is that hold's reading to within its noise and
+                // 1 mg, and of rounding (a sample or two at the very start of a move may count as still, and
+                // should).
+                const sim::ErrorModel model = sim::ErrorModel::paper_like(seed);
+                std::vector<int> found(poses.size(), 0);
+                for (const auto& iv : intervals) {
+                    const Vec3 truth = s.truth_g[(iv.begin + iv.end) / 2];
+                    const Vec3 expected = model.apply(truth) * (s.per_g / model.scale.mean());
+                    const double error_g = (iv.mean - expected).norm() / s.per_g;
+                    // Rounding to whole counts under sub-step noise biases a mean by up to half a step.
+                    const double rounding = units == Units::counts ? 0.5 * std::sqrt(3.0) / s.per_g : 0.0;
+                    EXPECT_LE(
+                        error_g, 0.001 + rounding + 4 * noise / std::sqrt(static_cast<double>(iv.count)));
+                    for (size_t p = 0; p < poses.size(); ++p)
+                        if (truth.dot(poses[p]) > 0.9999)
+                            ++found[p];
+                }
+                for (size_t p = 0; p < poses.size(); ++p)
+                    EXPECT_EQ(found[p], 1) << "pose " << p;
+                EXPECT_EQ(data->poses, poses.size());
+                for (size_t f = 0; f < 6; ++f) {
+                    ASSERT_TRUE(data->faces[f].has_value()) << "face " << f;
+                    const auto& iv = intervals[*data->faces[f]];
+                    EXPECT_GT(s.truth_g[(iv.begin + iv.end) / 2].dot(kSixFaceDirections[f]), 0.9999)
+                        << "face " << f;
+                }
+            }
+        }
+    }
 }
 
 } // namespace
