@@ -52,18 +52,16 @@ const std::vector<PoseTarget>& standard_pose_targets()
     static const std::vector<PoseTarget> kTargets = [] {
         std::vector<Eigen::Vector3d> dirs
             = { { 0, 0, 1 }, { 0, 0, -1 }, { 1, 0, 0 }, { -1, 0, 0 }, { 0, 1, 0 }, { 0, -1, 0 } };
-        // Edges: two axes at 45 degrees; then corners: three axes.
+        // Edges: two axes at 45 degrees, the three planes in turn, so that the first six edges (the default
+        // twelve poses) put two between each pair of axes and determine every cross term; then corners.
         const double s[2] = { 1, -1 };
-        for (int a = 0; a < 3; ++a) {
-            for (int b = a + 1; b < 3; ++b) {
-                for (double sa : s) {
-                    for (double sb : s) {
-                        Eigen::Vector3d v = Eigen::Vector3d::Zero();
-                        v[a] = sa;
-                        v[b] = sb;
-                        dirs.push_back(v.normalized());
-                    }
-                }
+        const int planes[3][2] = { { 0, 1 }, { 0, 2 }, { 1, 2 } };
+        for (int k = 0; k < 4; ++k) {
+            for (const auto& plane : planes) {
+                Eigen::Vector3d v = Eigen::Vector3d::Zero();
+                v[plane[0]] = s[k / 2];
+                v[plane[1]] = s[k % 2];
+                dirs.push_back(v.normalized());
             }
         }
         for (double sx : s) {
@@ -304,7 +302,14 @@ calib::Recording session_recording(const std::vector<CapturedPose>& poses, int r
     rec.source = "calibration session";
     rec.units = calib::Units::counts;
     const double period = 1.0 / std::max(1, rate_hz);
+    // The session knows which pose each capture is: the fit takes the captures as they are and names the
+    // faces from what was asked for, instead of detecting and recognising them again.
+    const bool known = !poses.empty()
+        && std::all_of(poses.begin(), poses.end(), [](const CapturedPose& p) { return p.target >= 0; });
     for (const auto& pose : poses) {
+        if (known && !pose.counts.empty())
+            rec.known_poses.push_back({ rec.h.size(), rec.h.size() + pose.counts.size(),
+                standard_pose_targets()[static_cast<size_t>(pose.target)].direction });
         for (const auto& h : pose.counts) {
             rec.t.push_back(static_cast<double>(rec.h.size()) * period);
             rec.h.push_back(h);

@@ -59,10 +59,20 @@ nlohmann::json result_json(const calib::CalibrationResult& r)
     j["saturated"] = r.saturated;
     j["units"] = calib::units_name(r.units);
     j["raw_per_g"] = r.raw_per_g;
+    // Standard errors of the fitted parameters only; held ones are listed with what held them.
     nlohmann::json se = nlohmann::json::object();
-    for (size_t i = 0; i < r.standard_errors.size() && i < r.parameter_names.size(); ++i)
-        se[r.parameter_names[i]] = r.standard_errors[i];
+    nlohmann::json states = nlohmann::json::object();
+    for (size_t i = 0; i < r.standard_errors.size() && i < r.parameter_names.size(); ++i) {
+        const auto state
+            = i < r.parameter_states.size() ? r.parameter_states[i] : calib::ParameterState::fitted;
+        states[r.parameter_names[i]] = calib::parameter_state_name(state);
+        if (state == calib::ParameterState::fitted)
+            se[r.parameter_names[i]] = r.standard_errors[i];
+    }
     j["standard_errors"] = se;
+    j["parameter_states"] = states;
+    j["undetermined_combinations"] = std::max(0, r.parameters - r.jacobian_rank);
+    j["held_reason"] = r.held_reason;
     j["jacobian_rank"] = r.jacobian_rank;
     j["parameters"] = r.parameters;
     j["parameter_condition"] = r.parameter_condition;
@@ -102,8 +112,15 @@ void print_summary(const calib::PreparedData& data, const calib::CalibrationResu
     std::printf("std |g|: %.5f g before, %.5f g after; RMS(|g| - 1) %.5f g; fitness O(p) %.4e g^2\n",
         r.mag_std_before, r.mag_std_after, r.rms, r.fitness);
     std::printf("standard errors (Jacobian rank %d of %d):", r.jacobian_rank, r.parameters);
-    for (size_t i = 0; i < r.standard_errors.size() && i < r.parameter_names.size(); ++i)
-        std::printf(" %s %.3g", r.parameter_names[i], r.standard_errors[i]);
+    for (size_t i = 0; i < r.standard_errors.size() && i < r.parameter_names.size(); ++i) {
+        if (i < r.parameter_states.size() && r.parameter_states[i] != calib::ParameterState::fitted)
+            std::printf(" %s %s", r.parameter_names[i],
+                std::string(calib::parameter_state_name(r.parameter_states[i])).c_str());
+        else
+            std::printf(" %s %.3g", r.parameter_names[i], r.standard_errors[i]);
+    }
+    if (r.parameters > r.jacobian_rank)
+        std::printf("; %d combinations undetermined", r.parameters - r.jacobian_rank);
     std::printf("\n%s\n",
         r.rotation_aligned ? "frame: aligned with the box's faces"
                            : "frame: the sensor's own (no faces or level pose)");
@@ -136,6 +153,26 @@ void print_comparison(const std::vector<std::pair<calib::Method, Result<calib::C
         std::printf("%-13s %12.5f %12.5f %12.4e %14.3f %5d/%-2d %9.3f\n", name.c_str(), result->mag_std_after,
             result->rms, result->fitness, 1000 * worst, result->jacobian_rank, result->parameters,
             result->elapsed_s);
+    }
+    // What the poses determined, per method: fitted parameters with their standard errors, held ones.
+    for (const auto& [method, result] : rows) {
+        if (!result.ok())
+            continue;
+        std::printf("%-13s", std::string(calib::method_name(method)).c_str());
+        std::string held;
+        for (size_t i = 0; i < result->parameter_names.size() && i < result->standard_errors.size(); ++i) {
+            if (i < result->parameter_states.size()
+                && result->parameter_states[i] != calib::ParameterState::fitted)
+                held += std::string(held.empty() ? "" : ", ") + result->parameter_names[i];
+            else
+                std::printf(" %s %.2g", result->parameter_names[i], result->standard_errors[i]);
+        }
+        if (!held.empty())
+            std::printf("; held: %s", held.c_str());
+        if (result->parameters > result->jacobian_rank)
+            std::printf(
+                "; undetermined: %d combinations (the rotation)", result->parameters - result->jacobian_rank);
+        std::printf("\n");
     }
     std::printf("pso12's rotation is undetermined (rank 9 of 12); only auto and six-position are aligned "
                 "with the box\n");

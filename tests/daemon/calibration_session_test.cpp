@@ -1,8 +1,10 @@
 // The calibration session state machine, fed with synthetic samples on a synthetic timeline.
+#include <cstdio>
 #include <random>
 
 #include <gtest/gtest.h>
 
+#include "calib/calibrator.h"
 #include "calib/static_detector.h"
 #include "daemon/calibration_session.h"
 
@@ -219,6 +221,50 @@ TEST(CalibrationSession, TheSessionFitKeepsAPoseOfAveragedQuantisedCounts)
     ASSERT_TRUE(result.ok()) << result.error().message();
     EXPECT_EQ(result->saturated, 0u);
     EXPECT_EQ(result->poses, 12u);
+}
+
+// The default session (the first twelve targets) is a good design: the fit of a sensor with cross-axis
+// errors warns of nothing, reports a standard error for each of the nine parameters, and takes the six faces
+// the session asked for from the captures (not from a second guess at the data).
+TEST(CalibrationSession, TheDefaultTwelvePosesDetermineEveryParameterAndNameTheFacesAskedFor)
+{
+    Eigen::Matrix3d M;
+    M << 1.03, 0.021, -0.034, 0.045, 0.97, 0.012, -0.018, 0.052, 1.01;
+    M *= 256;
+    const Eigen::Vector3d b(11, -7.5, 31);
+    std::mt19937_64 rng(11);
+    std::normal_distribution<double> normal;
+    const int poses = SessionOptions {}.poses;
+    ASSERT_EQ(poses, 12);
+    std::vector<CapturedPose> captured;
+    for (int t = 0; t < poses; ++t) {
+        CapturedPose p;
+        p.target = t;
+        for (int i = 0; i < 100; ++i)
+            p.counts.push_back(b + M * standard_pose_targets()[static_cast<size_t>(t)].direction
+                + 0.75 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+        captured.push_back(std::move(p));
+    }
+    const calib::Recording rec = session_recording(captured, 40);
+    ASSERT_EQ(rec.known_poses.size(), 12u);
+    auto result = calib::calibrate(
+        rec, session_fit_options(calib::Method::automatic, 1, 2.5, 256, 4096, captured.size()));
+    ASSERT_TRUE(result.ok()) << result.error().message();
+    EXPECT_EQ(result->faces_found, 6);
+    EXPECT_EQ(result->poses, 12u);
+    EXPECT_TRUE(result->rotation_aligned);
+    EXPECT_LE(result->parameter_condition, 100.0);
+    for (const auto& w : result->warnings)
+        EXPECT_EQ(w.find("poorly determined"), std::string::npos) << w;
+    ASSERT_EQ(result->standard_errors.size(), 9u);
+    for (size_t i = 0; i < 9; ++i) {
+        EXPECT_EQ(result->parameter_states[i], calib::ParameterState::fitted);
+        EXPECT_GT(result->standard_errors[i], 0.0);
+    }
+    std::printf("default 12 poses: condition %.1f; standard errors", result->parameter_condition);
+    for (size_t i = 0; i < 9; ++i)
+        std::printf(" %s %.3g", result->parameter_names[i], result->standard_errors[i]);
+    std::printf("\n");
 }
 
 } // namespace
