@@ -403,8 +403,17 @@ Eigen::Vector3d quantize_full_res(const Eigen::Vector3d& counts, int range_g, bo
     return out;
 }
 
-std::vector<RecordedSample> record(
-    const Motion& motion, const ErrorModel& model, double odr_hz, double seconds, uint64_t seed, int range_g)
+double OffsetDrift::progress(double t_s) const
+{
+    if (t_s < start_s)
+        return 0.0;
+    if (ramp_s <= 0.0)
+        return 1.0;
+    return std::min(1.0, (t_s - start_s) / ramp_s);
+}
+
+std::vector<RecordedSample> record(const Motion& motion, const ErrorModel& model, double odr_hz,
+    double seconds, uint64_t seed, int range_g, const OffsetDrift& drift)
 {
     std::vector<RecordedSample> out;
     if (odr_hz <= 0.0 || seconds <= 0.0)
@@ -425,7 +434,7 @@ std::vector<RecordedSample> record(
         if (const auto raw = motion.raw_counts(t_ns)) {
             h = *raw;
         } else {
-            h = model.bias + m * s.truth_g;
+            h = model.bias + m * s.truth_g + drift.counts_at(s.t_s, model.scale);
             for (int i = 0; i < 3; ++i)
                 h[i] += sigma[i] * normal(rng);
         }

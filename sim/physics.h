@@ -208,6 +208,22 @@ struct ErrorModel {
 // 10 + log2(range_g / 2) bits, e.g. -4096..4095 at 16 g). Sets *saturated when any axis clipped.
 Eigen::Vector3d quantize_full_res(const Eigen::Vector3d& counts, int range_g, bool* saturated = nullptr);
 
+// A change of the sensor's offset, as temperature and mechanical stress make it: from start_s on, each
+// axis' offset moves by offset_g (in g of that axis' sensitivity) linearly over ramp_s (0: at once),
+// then stays there.
+struct OffsetDrift {
+    Eigen::Vector3d offset_g = Eigen::Vector3d::Zero();
+    double start_s = 0.0;
+    double ramp_s = 0.0;
+    // The fraction of offset_g reached at t_s (0 before start_s, 1 once the ramp is over).
+    double progress(double t_s) const;
+    // The extra offset in counts at t_s for a sensor of `scale` LSB/g per axis.
+    Eigen::Vector3d counts_at(double t_s, const Eigen::Vector3d& scale) const
+    {
+        return progress(t_s) * offset_g.cwiseProduct(scale);
+    }
+};
+
 // One recorded sample: time from the start (s), counts (integers held in doubles), the true specific
 // force (g) and whether the device was still.
 struct RecordedSample {
@@ -220,9 +236,10 @@ struct RecordedSample {
 
 // Samples `motion` through `model` at exact ticks t = k / odr_hz for k = 0 .. floor(seconds * odr)-1,
 // adding noise from a std::mt19937_64 seeded with `seed`, quantising and clipping to +-range_g at full
-// resolution. A Replay motion's raw counts are taken as they are (no error model, no noise).
+// resolution. A Replay motion's raw counts are taken as they are (no error model, no noise). `drift`
+// moves the offset during the recording.
 std::vector<RecordedSample> record(const Motion& motion, const ErrorModel& model, double odr_hz,
-    double seconds, uint64_t seed, int range_g = 16);
+    double seconds, uint64_t seed, int range_g = 16, const OffsetDrift& drift = {});
 
 // ---------------------------------------------------------------------------------------------------
 // Scenarios for `acceld --simulate=NAME`.

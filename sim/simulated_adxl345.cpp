@@ -72,7 +72,8 @@ Result<std::optional<int64_t>> SimulatedInterruptLine::consume()
             return Error::from_errno(errno, name_ + ": read");
     } else if (timer_driven_ && count > 0) {
         // It fired `count` times: a one-shot timer is now disarmed, a periodic one is due again.
-        armed_for_ns_ = armed_repeat_ns_ > 0 ? armed_for_ns_ + static_cast<int64_t>(count) * armed_repeat_ns_ : -1;
+        armed_for_ns_
+            = armed_repeat_ns_ > 0 ? armed_for_ns_ + static_cast<int64_t>(count) * armed_repeat_ns_ : -1;
     }
     const int64_t now = device_.clock_.now_ns();
     // An edge found now is taken by this call: no need to make the descriptor readable for it.
@@ -244,7 +245,8 @@ void SimulatedAdxl345::generate_sample_locked(int64_t tick_ns)
             Eigen::Vector3d f = motion_->specific_force_g(t);
             if (regs_[kDataFormat] & kSelfTest)
                 f += config_.self_test_g;
-            Eigen::Vector3d h = config_.error_model.apply(f);
+            Eigen::Vector3d h = config_.error_model.apply(f)
+                + drift_g_locked(tick_ns).cwiseProduct(config_.error_model.scale);
             const Eigen::Vector3d sigma
                 = config_.error_model.noise_rms(1e9 / static_cast<double>(period_ns_locked()));
             for (int i = 0; i < 3; ++i) {
@@ -570,6 +572,31 @@ void SimulatedAdxl345::set_present(bool present)
 {
     std::lock_guard lock(mutex_);
     present_ = present;
+}
+
+void SimulatedAdxl345::set_drift(const Eigen::Vector3d& offset_g, double ramp_s)
+{
+    std::lock_guard lock(mutex_);
+    // Samples already due keep the offset they had.
+    const int64_t now = clock_.now_ns();
+    update_locked(now);
+    const Eigen::Vector3d current = drift_g_locked(now);
+    drift_from_g_ = current;
+    drift_.offset_g = offset_g - current;
+    drift_.start_s = static_cast<double>(now) * 1e-9;
+    drift_.ramp_s = std::max(0.0, ramp_s);
+    rearm_lines_locked(now);
+}
+
+Eigen::Vector3d SimulatedAdxl345::drift_g() const
+{
+    std::lock_guard lock(mutex_);
+    return drift_g_locked(clock_.now_ns());
+}
+
+Eigen::Vector3d SimulatedAdxl345::drift_g_locked(int64_t t_ns) const
+{
+    return drift_from_g_ + drift_.progress(static_cast<double>(t_ns) * 1e-9) * drift_.offset_g;
 }
 
 uint8_t SimulatedAdxl345::peek(uint8_t reg) const

@@ -124,6 +124,10 @@ public:
     void set_devid(uint8_t value); // DEVID reads `value` (kept across reset_device)
     void set_stuck(bool stuck); // new samples repeat the last output
     void set_present(bool present); // absent: every transfer fails with EREMOTEIO
+    // The offset drifts: from now, each axis' offset moves to `offset_g` (g of that axis' sensitivity,
+    // relative to the error model's bias) linearly over ramp_s (0: at once). Zero ends the drift.
+    void set_drift(const Eigen::Vector3d& offset_g, double ramp_s = 0.0);
+    Eigen::Vector3d drift_g() const; // the extra offset now, g per axis
 
     // A register's value as the device holds it, with no side effects (no FIFO pop, no clearing).
     uint8_t peek(uint8_t reg) const;
@@ -195,6 +199,11 @@ private:
     uint64_t ticks_done_ = 0; // ticks since tick_origin_ns_ already generated
     bool stuck_ = false;
     bool present_ = true;
+    // The injected offset drift: from drift_from_g_ at drift_.start_s (device time, s) towards
+    // drift_from_g_ + drift_.offset_g.
+    OffsetDrift drift_;
+    Eigen::Vector3d drift_from_g_ = Eigen::Vector3d::Zero();
+    Eigen::Vector3d drift_g_locked(int64_t t_ns) const;
     int nacks_ = 0;
     int timeouts_ = 0;
     uint64_t generated_ = 0;

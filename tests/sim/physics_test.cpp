@@ -334,5 +334,22 @@ TEST(Scenario, KnownNamesBuildAndUnknownListsTheValidOnes)
         EXPECT_NE(bad.error().message().find(name), std::string::npos) << name;
 }
 
+TEST(Record, AnOffsetDriftMovesTheCountsFromItsStart)
+{
+    const ErrorModel model = ErrorModel::ideal(256.0);
+    OffsetDrift drift;
+    drift.offset_g = Eigen::Vector3d(0, 0, 0.1); // 25.6 counts
+    drift.start_s = 1.0;
+    drift.ramp_s = 1.0;
+    const auto samples = record(StillMotion(), model, 100.0, 3.0, 1, 2, drift);
+    ASSERT_EQ(samples.size(), 300u);
+    EXPECT_EQ(samples[50].counts.z(), 256); // before the start
+    EXPECT_EQ(samples[150].counts.z(), 269); // half way: 256 + 12.8
+    EXPECT_EQ(samples[250].counts.z(), 282); // all of it: 256 + 25.6
+    EXPECT_EQ(samples[250].counts.x(), 0);
+    EXPECT_DOUBLE_EQ(drift.progress(0.5), 0.0);
+    EXPECT_DOUBLE_EQ(drift.progress(10.0), 1.0);
+}
+
 } // namespace
 } // namespace acceld::sim

@@ -604,6 +604,27 @@ TEST_F(SimulatedAdxl345Test, StuckOutputFreezesWhileSamplesKeepComing)
     EXPECT_NE(read_xyz(), frozen);
 }
 
+TEST_F(SimulatedAdxl345Test, ADriftMovesTheOffsetAtOnceOrAlongARamp)
+{
+    // Flat, perfect, noise-free at 256 LSB/g: z reads 256 in bypass mode.
+    write(R::kDataFormat, 0x0B);
+    write(R::kPowerCtl, kMeasure);
+    advance(kPeriod100Hz);
+    EXPECT_EQ(read_vector(), Eigen::Vector3d(0, 0, 256));
+    sim->set_drift(Eigen::Vector3d(0, 0, 0.02)); // 20 mg on z: 5.12 counts
+    advance(kPeriod100Hz);
+    EXPECT_EQ(read_vector(), Eigen::Vector3d(0, 0, 261));
+    EXPECT_NEAR(sim->drift_g().z(), 0.02, 1e-12);
+    // Back to zero over 1 s: half way after 0.5 s.
+    sim->set_drift(Eigen::Vector3d::Zero(), 1.0);
+    advance(50 * kPeriod100Hz);
+    EXPECT_NEAR(sim->drift_g().z(), 0.01, 1e-9);
+    EXPECT_EQ(read_vector(), Eigen::Vector3d(0, 0, 259)); // 256 + 2.56, rounded
+    advance(60 * kPeriod100Hz);
+    EXPECT_EQ(read_vector(), Eigen::Vector3d(0, 0, 256));
+    EXPECT_EQ(sim->drift_g(), Eigen::Vector3d::Zero());
+}
+
 TEST_F(SimulatedAdxl345Test, AnAbsentDeviceNacksEverythingUntilItReturns)
 {
     write(R::kOfsy, 9);
