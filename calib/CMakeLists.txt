@@ -11,7 +11,8 @@ add_library(acceld_calib STATIC
   calibrator.cpp
   coefficients_file.cpp
   svg_report.cpp
-  allan_deviation.cpp)
+  allan_deviation.cpp
+  calibration_health.cpp)
 target_link_libraries(acceld_calib PUBLIC acceld_common Eigen3::Eigen nlohmann_json::nlohmann_json)
 # sqrt without errno lets the fitness loop vectorise; the library never reads errno after math calls.
 target_compile_options(acceld_calib PRIVATE -fno-math-errno)
