@@ -12,7 +12,8 @@ add_library(acceld_calib STATIC
   coefficients_file.cpp
   svg_report.cpp
   allan_deviation.cpp
-  calibration_health.cpp)
+  calibration_health.cpp
+  noise_report.cpp)
 target_link_libraries(acceld_calib PUBLIC acceld_common Eigen3::Eigen nlohmann_json::nlohmann_json)
 # sqrt without errno lets the fitness loop vectorise; the library never reads errno after math calls.
 target_compile_options(acceld_calib PRIVATE -fno-math-errno)

@@ -58,8 +58,8 @@ CalibrationHealth::CalibrationHealth(HealthOptions options)
 void CalibrationHealth::start(double fit_residual_g, double t_s)
 {
     running_ = true;
-    systematic_g_
-        = std::max(std::isfinite(fit_residual_g) ? fit_residual_g : 0.0, options_.systematic_floor_g);
+    fit_residual_g_ = std::isfinite(fit_residual_g) ? std::max(fit_residual_g, 0.0) : 0.0;
+    systematic_g_ = std::max(fit_residual_g_, options_.systematic_floor_g);
     chunk_.t.clear();
     chunk_.h.clear();
     window_still_s_ = window_sum_ = window_noise_ss_ = 0;
@@ -149,6 +149,10 @@ std::optional<HealthChange> CalibrationHealth::analyse_chunk()
     const double residual = window_sum_ / static_cast<double>(window_n_);
     const double noise_var
         = window_noise_dof_ > 0 ? window_noise_ss_ / static_cast<double>(window_noise_dof_) : 0.0;
+    // The fit's residual is its per-pose error and the noise of its samples in quadrature; the noise part
+    // averaged out of the fit, so it is taken out here (the samples now are the same kind as the fit's).
+    const double fit_systematic = std::sqrt(std::max(0.0, fit_residual_g_ * fit_residual_g_ - noise_var));
+    systematic_g_ = std::max(fit_systematic, options_.systematic_floor_g);
     const double expected
         = std::sqrt(systematic_g_ * systematic_g_ + noise_var / static_cast<double>(window_n_));
     report_.residual_g = residual;

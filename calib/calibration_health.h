@@ -28,8 +28,8 @@ struct HealthOptions {
     double alpha = 1e-4;
     // A drifted verdict goes back to ok when a window's residual is within this fraction of the threshold.
     double recover_fraction = 0.5;
-    // The systematic error allowed per pose is the calibration's fit residual, at least this much (what
-    // a good fit of the six faces leaves on other poses).
+    // The systematic error allowed per pose is what the calibration's fit residual leaves once the noise
+    // of its samples is taken out, and at least this much (what a good fit leaves on other poses).
     double systematic_floor_g = 0.002;
     // A still interval whose spread on an axis exceeds this is a steady hand, not a resting device.
     double max_still_std_g = 0.01;
@@ -84,7 +84,8 @@ private:
     size_t capacity_ = 0;
     double z_ = 0;
     bool running_ = false;
-    double systematic_g_ = 0;
+    double fit_residual_g_ = 0;
+    double systematic_g_ = 0; // the per-pose error the calibration may have
     Recording chunk_;
     // The open window: still samples since the last decision.
     double window_still_s_ = 0;

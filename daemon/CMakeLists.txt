@@ -8,6 +8,7 @@ set(daemon_sources
     config.cpp
     fit_command.cpp # accelctl fit (the calibration component's)
     log.cpp
+    noise_command.cpp # accelctl noise (the calibration component's)
     probe_command.cpp # accelctl probe (the driver component's)
     protocol.cpp
     sensor_runtime.cpp

@@ -1,4 +1,4 @@
-// accelctl: the command-line client of acceld, the offline tools (probe, fit) and the fleet view.
+// accelctl: the command-line client of acceld, the offline tools (probe, fit, noise) and the fleet view.
 // g++ 12 reports a false "potential null pointer dereference" in the std::string code that CLI11's
 // option parsing inlines here; the pragma covers the headers parsed first, where it points.
 #pragma GCC diagnostic push
@@ -8,6 +8,7 @@
 
 #include "daemon/client_commands.h"
 #include "daemon/fit_command.h"
+#include "daemon/noise_command.h"
 #include "daemon/probe_command.h"
 #include "mqtt/fleet_command.h"
 
@@ -20,6 +21,7 @@ int main(int argc, char** argv)
     acceld::cli::add_client_commands(app, client, exit_code);
     acceld::cli::add_probe_command(app, exit_code);
     acceld::cli::add_fit_command(app, exit_code);
+    acceld::cli::add_noise_command(app, client, exit_code);
     acceld::mqtt::add_fleet_command(app, exit_code);
     try {
         app.parse(argc, argv);

@@ -1,0 +1,253 @@
+// accelctl noise: the sensor's noise figures from the Allan deviation of a still recording, read from a
+// file (--input, offline) or recorded through the daemon (--duration). A table beside the datasheet's
+// figures, --json, Kalibr's imu.yaml (--kalibr) and a log-log plot (--report).
+#include "daemon/noise_command.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include "calib/allan_deviation.h"
+#include "calib/noise_report.h"
+#include "calib/recording.h"
+#include "daemon/client_connection.h"
+
+namespace acceld::cli {
+namespace {
+
+using json = nlohmann::json;
+
+struct NoiseArgs {
+    std::string input;
+    double duration_s = 0;
+    bool json = false;
+    std::string kalibr;
+    std::string report;
+    std::string save;
+    std::string units;
+    double rate_hz = 0;
+    double lsb_per_g = 256;
+    int range_g = 2;
+    bool ten_bit = false;
+};
+
+// What the daemon said about the configuration, for the datasheet's line.
+struct Configuration {
+    double rate_hz = 0;
+    int range_g = 2;
+    bool full_resolution = true;
+};
+
+bool write_file(const std::string& path, const std::string& text)
+{
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.close();
+    return static_cast<bool>(out);
+}
+
+// Records `seconds` of raw samples through the daemon: every output sample (rate 0), uncalibrated.
+int record_from_daemon(const NoiseArgs& args, const ClientOptions& client, calib::Recording& rec,
+    Configuration& config, std::vector<std::string>& notes)
+{
+    const std::string path = client.socket.empty() ? default_socket_path() : client.socket;
+    auto conn = ClientConnection::connect(path);
+    if (!conn) {
+        std::fprintf(stderr, "accelctl noise: %s\n", conn.error().message().c_str());
+        return conn.error().code() == EAGAIN ? kExitTempFail : exit_code_for_connect(conn.error());
+    }
+    auto fail_io = [](const Error& e) {
+        std::fprintf(stderr, "accelctl noise: %s\n", e.message().c_str());
+        return kExitUnavailable;
+    };
+    if (auto st = conn->send({ { "cmd", "status" } }); !st)
+        return fail_io(st.error());
+    json status;
+    for (;;) {
+        auto j = conn->next(10000);
+        if (!j)
+            return fail_io(j.error());
+        const std::string cls = j->value("class", "");
+        if (cls == "ERROR") {
+            std::fprintf(stderr, "accelctl noise: %s\n", j->value("message", std::string("error")).c_str());
+            return exit_code_for(j->value("code", std::string()));
+        }
+        if (cls == "STATUS") {
+            status = std::move(*j);
+            break;
+        }
+    }
+    const json& sensor = status["sensor"];
+    config.rate_hz = sensor.value("native_hz", 0.0);
+    config.range_g = sensor.value("range_g", 2);
+    config.full_resolution = sensor.value("full_resolution", true);
+    const double averaging = sensor.value("averaging", 1.0);
+    if (averaging > 1.0) {
+        char note[256];
+        std::snprintf(note, sizeof note,
+            "the daemon averages %.3g device samples into each output sample (%.4g Hz from %.4g Hz): the "
+            "Allan deviation from tau = 1/%.4g s on is unchanged, the per-sample rms is not the device's",
+            averaging, sensor.value("rate_hz", 0.0), config.rate_hz, sensor.value("rate_hz", 0.0));
+        notes.push_back(note);
+    }
+
+    if (auto st = conn->send({ { "cmd", "watch" }, { "raw", true } }); !st)
+        return fail_io(st.error());
+    rec.source = "acceld " + path;
+    rec.units = calib::Units::counts;
+    const bool tty = ::isatty(STDERR_FILENO) != 0;
+    uint64_t gaps = 0, dropped = 0;
+    double first = NAN, last_shown = -1;
+    for (;;) {
+        auto j = conn->next(5000);
+        if (!j)
+            return fail_io(j.error());
+        const std::string cls = j->value("class", "");
+        if (cls == "ERROR") {
+            std::fprintf(stderr, "accelctl noise: %s\n", j->value("message", std::string("error")).c_str());
+            return exit_code_for(j->value("code", std::string()));
+        }
+        if (cls != "SAMPLE")
+            continue;
+        const auto raw = j->find("raw");
+        const auto mono = j->find("mono");
+        if (raw == j->end() || !raw->is_array() || raw->size() != 3 || mono == j->end() || !mono->is_number())
+            continue;
+        const double t = mono->get<double>();
+        if (std::isnan(first))
+            first = t;
+        gaps += j->value("gap", false) ? 1 : 0;
+        dropped += j->value("dropped", 0u);
+        rec.t.push_back(t - first);
+        rec.h.emplace_back((*raw)[0].get<double>(), (*raw)[1].get<double>(), (*raw)[2].get<double>());
+        const double elapsed = t - first;
+        if (tty && elapsed - last_shown >= 1.0) {
+            std::fprintf(
+                stderr, "\rrecording: %.0f of %.0f s, keep the device still ", elapsed, args.duration_s);
+            last_shown = elapsed;
+        }
+        if (elapsed >= args.duration_s)
+            break;
+    }
+    if (tty)
+        std::fprintf(stderr, "\n");
+    if (gaps > 0 || dropped > 0)
+        notes.push_back(std::to_string(gaps) + " gaps on the device and " + std::to_string(dropped)
+            + " samples dropped by the socket while recording");
+    return kExitOk;
+}
+
+int run_noise(const NoiseArgs& args, const ClientOptions& client)
+{
+    if (args.input.empty() == (args.duration_s <= 0)) {
+        std::fprintf(stderr, "accelctl noise: give either --input FILE or --duration SECONDS\n");
+        return kExitUsage;
+    }
+    calib::Recording rec;
+    Configuration config { 0, args.range_g, !args.ten_bit };
+    std::vector<std::string> notes;
+    calib::NoiseOptions options;
+    options.lsb_per_g = args.lsb_per_g;
+    options.rate_hz = args.rate_hz;
+    if (!args.input.empty()) {
+        auto loaded = calib::load_recording(args.input);
+        if (!loaded) {
+            std::fprintf(stderr, "accelctl noise: %s\n", loaded.error().message().c_str());
+            return loaded.error().code() == ENOENT || loaded.error().code() == EACCES ? 66 : kExitDataErr;
+        }
+        rec = std::move(loaded.value());
+        if (!args.units.empty()) {
+            const calib::Units u = calib::parse_units(args.units);
+            if (u == calib::Units::unknown) {
+                std::fprintf(stderr, "accelctl noise: --units: \"%s\" is not counts, g or m/s^2\n",
+                    args.units.c_str());
+                return kExitUsage;
+            }
+            rec.units = u;
+        }
+    } else {
+        if (int rc = record_from_daemon(args, client, rec, config, notes); rc != kExitOk)
+            return rc;
+        if (!args.save.empty()) {
+            std::string csv = "t,x,y,z\n";
+            char line[128];
+            for (size_t i = 0; i < rec.size(); ++i) {
+                std::snprintf(line, sizeof line, "%.6f,%.3f,%.3f,%.3f\n", rec.t[i], rec.h[i].x(),
+                    rec.h[i].y(), rec.h[i].z());
+                csv += line;
+            }
+            if (!write_file(args.save, csv)) {
+                std::fprintf(stderr, "accelctl noise: writing %s failed\n", args.save.c_str());
+                return kExitCantCreate;
+            }
+        }
+    }
+
+    auto analysis = calib::analyse_noise(rec, options);
+    if (!analysis) {
+        std::fprintf(stderr, "accelctl noise: %s\n", analysis.error().message().c_str());
+        return kExitDataErr;
+    }
+    for (auto& n : notes)
+        analysis->warnings.push_back(n);
+    const calib::DatasheetNoise datasheet = calib::datasheet_noise(
+        config.rate_hz > 0 ? config.rate_hz : analysis->rate_hz, config.range_g, config.full_resolution);
+    if (args.json || client.json)
+        std::printf("%s\n", calib::noise_json(analysis.value(), datasheet).dump().c_str());
+    else
+        std::fputs(calib::noise_table(analysis.value(), datasheet).c_str(), stdout);
+
+    if (!args.kalibr.empty() && !write_file(args.kalibr, calib::kalibr_imu_yaml(analysis.value()))) {
+        std::fprintf(stderr, "accelctl noise: writing %s failed\n", args.kalibr.c_str());
+        return kExitCantCreate;
+    }
+    if (!args.report.empty()
+        && !write_file(
+            args.report, calib::render_allan_svg("accelctl noise " + rec.source, analysis.value()))) {
+        std::fprintf(stderr, "accelctl noise: writing the report %s failed\n", args.report.c_str());
+        return kExitCantCreate;
+    }
+    return kExitOk;
+}
+
+} // namespace
+
+CLI::App* add_noise_command(CLI::App& app, ClientOptions& client, int& exit_code)
+{
+    auto args = std::make_shared<NoiseArgs>();
+    CLI::App* noise = app.add_subcommand("noise",
+        "Noise figures (Allan deviation) of the sensor held still: from a recording, or recorded through "
+        "acceld");
+    noise->add_option("--input,-i", args->input, "Recording (the formats fit reads), held still throughout");
+    noise
+        ->add_option(
+            "--duration,-d", args->duration_s, "Record SECONDS through acceld instead (keep it still)")
+        ->check(CLI::Range(10.0, 86400.0));
+    noise->add_flag("--json", args->json, "Print one JSON object (axes.x|y|z..., the curve as allan pairs)");
+    noise->add_option("--kalibr", args->kalibr, "Write Kalibr's imu.yaml (SI units) to FILE");
+    noise->add_option("--report", args->report, "Write the log-log Allan plot (SVG) to FILE");
+    noise->add_option("--save", args->save, "--duration: also write the recording (CSV t,x,y,z) to FILE");
+    noise->add_option(
+        "--units", args->units, "Units of the recording: counts, g or m/s^2 (default: from it)");
+    noise->add_option("--rate", args->rate_hz, "Sample rate of a recording without timestamps, Hz")
+        ->check(CLI::Range(0.1, 3200.0));
+    noise->add_option("--lsb-per-g", args->lsb_per_g, "Counts per g of a recording in counts")
+        ->capture_default_str()
+        ->check(CLI::Range(1.0, 100000.0));
+    noise
+        ->add_option(
+            "--range", args->range_g, "--input: the range the recording was made at (datasheet line)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({ 2, 4, 8, 16 }));
+    noise->add_flag("--ten-bit", args->ten_bit, "--input: the recording was made at 10-bit resolution");
+    noise->callback([args, &client, &exit_code]() { exit_code = run_noise(*args, client); });
+    return noise;
+}
+
+} // namespace acceld::cli
