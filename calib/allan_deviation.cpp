@@ -165,6 +165,8 @@ AxisNoise read_noise_figures(std::vector<AllanPoint> curve, double sample_rms)
     while (fe < usable && c[fe].adev <= 1.1 * c[lo].adev)
         ++fe;
     a.bias_instability.value = c[lo].adev / kBiasInstabilityFactor;
+    // Still falling at the longest reliable tau: the floor lies further out, below this.
+    a.bias_instability.bound = lo + 1 == usable;
     a.bias_instability.tau_lo_s = c[fb].tau_s;
     a.bias_instability.tau_hi_s = c[fe - 1].tau_s;
     a.bias_instability.points = fe - fb;

@@ -159,6 +159,7 @@ nlohmann::json noise_json(const NoiseAnalysis& a, const DatasheetNoise& d)
         nlohmann::json ax;
         ax["noise_density"] = optional_json(x.noise_density.value);
         ax["bias_instability"] = optional_json(x.bias_instability.value);
+        ax["bias_instability_bound"] = x.bias_instability.bound;
         ax["random_walk"] = optional_json(x.random_walk.value);
         ax["random_walk_bound"] = x.random_walk.bound;
         ax["floor_tau_s"] = x.floor_tau_s;

@@ -42,6 +42,7 @@ struct Configuration {
     double rate_hz = 0;
     int range_g = 2;
     bool full_resolution = true;
+    double lsb_per_g = 0; // 0: unknown
 };
 
 bool write_file(const std::string& path, const std::string& text)
@@ -87,6 +88,7 @@ int record_from_daemon(const NoiseArgs& args, const ClientOptions& client, calib
     config.rate_hz = sensor.value("native_hz", 0.0);
     config.range_g = sensor.value("range_g", 2);
     config.full_resolution = sensor.value("full_resolution", true);
+    config.lsb_per_g = sensor.value("lsb_per_g", 0.0);
     const double averaging = sensor.value("averaging", 1.0);
     if (averaging > 1.0) {
         char note[256];
@@ -174,6 +176,8 @@ int run_noise(const NoiseArgs& args, const ClientOptions& client)
     } else {
         if (int rc = record_from_daemon(args, client, rec, config, notes); rc != kExitOk)
             return rc;
+        if (config.lsb_per_g > 0)
+            options.lsb_per_g = config.lsb_per_g;
         if (!args.save.empty()) {
             std::string csv = "t,x,y,z\n";
             char line[128];

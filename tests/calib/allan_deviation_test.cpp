@@ -86,6 +86,7 @@ TEST(NoiseFigures, RecoversDensityAndRandomWalkFromAnHourAt100Hz)
         EXPECT_GT(ax.noise_density.points, 5u);
         ASSERT_TRUE(ax.random_walk.value) << "axis " << k;
         EXPECT_FALSE(ax.random_walk.bound);
+        EXPECT_FALSE(ax.bias_instability.bound);
         EXPECT_NEAR(*ax.random_walk.value / walk, 1.0, 0.35) << "axis " << k;
         EXPECT_GE(ax.random_walk.tau_lo_s, ax.floor_tau_s);
         EXPECT_GT(ax.random_walk.error_fraction, 0.0);
@@ -106,6 +107,8 @@ TEST(NoiseFigures, WithoutAWalkTheRandomWalkIsABound)
     EXPECT_NEAR(*z.noise_density.value / 3e-4, 1.0, 0.05);
     ASSERT_TRUE(z.random_walk.value);
     EXPECT_TRUE(z.random_walk.bound);
+    // No floor either: the curve falls to the end, so the bias instability is a bound too.
+    EXPECT_TRUE(z.bias_instability.bound);
     // The bound is the white noise at the longest reliable tau, well above zero and honest.
     EXPECT_GT(*z.random_walk.value, 0.0);
 }

@@ -1,0 +1,98 @@
+// accelctl noise end to end: offline on recording files (and the refusals), and recorded through the
+// real acceld on the simulated sensor.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "test_daemon.h"
+
+namespace acceld::test {
+namespace {
+
+using json = nlohmann::json;
+
+// A still recording in counts (256 per g), flat, with `lsb` counts of white noise, as a CSV file.
+std::string write_still_csv(const std::string& path, double seconds, double lsb, bool turn_half_way = false)
+{
+    std::ofstream out(path);
+    out << "t,x,y,z\n";
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> n01(0.0, 1.0);
+    const auto n = static_cast<size_t>(seconds * 100);
+    for (size_t i = 0; i < n; ++i) {
+        double y = 0, z = 256;
+        if (turn_half_way && i > n / 2) {
+            const double a = std::min(1.0, static_cast<double>(i - n / 2) / 100.0) * 0.5;
+            y = 256 * std::sin(a);
+            z = 256 * std::cos(a);
+        }
+        out << static_cast<double>(i) / 100.0 << "," << lsb * n01(rng) << "," << y + lsb * n01(rng) << ","
+            << z + lsb * n01(rng) << "\n";
+    }
+    return path;
+}
+
+TEST(NoiseCommand, OfflineFiguresJsonKalibrAndReport)
+{
+    const auto dir = std::filesystem::temp_directory_path() / ("acceld-noise-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    const std::string csv = write_still_csv((dir / "still.csv").string(), 120, 0.75);
+    std::string out;
+    ASSERT_EQ(run_program({ ACCELCTL_BINARY, "noise", "--input", csv, "--json", "--kalibr",
+                              (dir / "imu.yaml").string(), "--report", (dir / "allan.svg").string() },
+                  &out),
+        0)
+        << out;
+    const json j = json::parse(out);
+    // 0.75 counts at 100 Hz and 256 per g: 0.293 mg/sqrt(Hz).
+    EXPECT_NEAR(j["axes"]["z"]["noise_density"].get<double>() / (0.75 / 256 / 10), 1.0, 0.1);
+    EXPECT_EQ(j["units"], "counts");
+    std::ifstream yaml(dir / "imu.yaml");
+    std::string y;
+    for (std::string line; std::getline(yaml, line);)
+        y += line + "\n";
+    EXPECT_NE(y.find("accelerometer_noise_density: 2."), std::string::npos) << y; // 2.9e-3 m/s^2/sqrt(Hz)
+    EXPECT_TRUE(std::filesystem::file_size(dir / "allan.svg") > 1000);
+
+    // The table names the datasheet's figures.
+    ASSERT_EQ(run_program({ ACCELCTL_BINARY, "noise", "--input", csv }, &out), 0);
+    EXPECT_NE(out.find("datasheet (ADXL345"), std::string::npos) << out;
+
+    // Refusals: a recording that moved (65), a missing file (66), neither or both sources (64).
+    const std::string moved = write_still_csv((dir / "moved.csv").string(), 60, 0.75, true);
+    EXPECT_EQ(run_program({ ACCELCTL_BINARY, "noise", "--input", moved }, &out), 65);
+    EXPECT_EQ(run_program({ ACCELCTL_BINARY, "noise", "--input", (dir / "none.csv").string() }, &out), 66);
+    EXPECT_EQ(run_program({ ACCELCTL_BINARY, "noise" }, &out), 64);
+    EXPECT_EQ(run_program({ ACCELCTL_BINARY, "noise", "--input", csv, "--duration", "10" }, &out), 64);
+    std::filesystem::remove_all(dir);
+}
+
+TEST(NoiseCommand, RecordsThroughTheDaemon)
+{
+    TestDaemon d({ "--simulate" });
+    ASSERT_TRUE(d.wait_ready()) << d.log();
+    const std::string saved = d.dir() + "/noise.csv";
+    std::string out;
+    ASSERT_EQ(run_program({ ACCELCTL_BINARY, "--socket", d.socket(), "noise", "--duration", "12", "--json",
+                              "--save", saved },
+                  &out, 60000),
+        0)
+        << out << d.log();
+    const json j = json::parse(out);
+    // The simulated part has the datasheet's noise (z: 1.1 LSB at 100 Hz, about 256 LSB/g); the
+    // daemon's block averaging leaves the density as it is.
+    const double z = j["axes"]["z"]["noise_density"].get<double>();
+    EXPECT_NEAR(z / (1.1 / 256 / 10), 1.0, 0.3) << out;
+    EXPECT_GT(j["duration_s"].get<double>(), 11.0);
+    EXPECT_GT(j["datasheet"]["rate_hz"].get<double>(), 0.0);
+    // The saved recording gives the same figures offline.
+    ASSERT_EQ(run_program({ ACCELCTL_BINARY, "noise", "--input", saved, "--json" }, &out), 0);
+    EXPECT_NEAR(json::parse(out)["axes"]["z"]["noise_density"].get<double>(), z, 1e-3 * z);
+    EXPECT_EQ(d.stop(), 0);
+}
+
+} // namespace
+} // namespace acceld::test
