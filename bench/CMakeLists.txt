@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Benchmarks print figures; nothing here is a test. `cmake --build build --target bench` runs them all.
 add_custom_target(bench)
 foreach(part driver calib daemon e2e mqtt)

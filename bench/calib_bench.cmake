@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Calibration benchmarks: PSO on 2,000 samples, the whole fit of xsens_acc.mat (parsing included),
 # static detection, and the whole `accelctl fit` command as a process. Figures only; nothing is asserted.
 add_executable(calib_bench ${CMAKE_CURRENT_LIST_DIR}/calib_bench.cpp)

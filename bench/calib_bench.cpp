@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Speed of the calibration engine: Standard PSO on 2,000 samples, the whole fit of imu_tk's Xsens
 // recording (parsing included) and static detection. Single-threaded; figures only.
 #include <benchmark/benchmark.h>

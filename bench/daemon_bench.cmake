@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # acceld under load (daemon_bench.cpp): CPU per second, resident memory and sample latency at 40 Hz with 1
 # and 64 watchers, and losses at 3200 Hz with 16 watchers. Figures only; nothing is asserted.
 if(TARGET acceld)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // acceld under load, measured from outside: the real daemon on the simulated sensor, N watchers on its
 // socket. Prints CPU per second (from the scheduler's accounting), resident memory, the latency from each
 // sample's timestamp ("mono", when its newest device sample was measured) to its receipt here (p50, p99), and

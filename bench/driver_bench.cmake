@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Driver benchmarks: the ring buffer's push and read, and the sampler's cost per device sample on
 # the simulated ADXL345. Figures only; nothing is asserted.
 add_executable(ring_buffer_bench ${CMAKE_CURRENT_LIST_DIR}/ring_buffer_bench.cpp)

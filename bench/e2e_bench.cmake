@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # End-to-end daemon figures that daemon_bench.cmake lacks (3200 Hz with 1 and 64 watchers, 40 Hz among
 # 256 clients): the real acceld on the simulated sensor, measured from outside (CPU and
 # RSS from /proc, latency from each sample's timestamp to its receipt by a client). Needs the

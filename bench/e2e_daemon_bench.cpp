@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Daemon figures that daemon_bench does not take: 3200 Hz with 1 and 64 watchers, and 40 Hz with 64
 // watchers among 256 connected clients. CPU per second and resident memory of the daemon, latency from
 // a sample's timestamp (the daemon's CLOCK_MONOTONIC) to its receipt here (p50, p99, max), lost

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The whole `accelctl fit --input xsens_acc.mat --json` as a user runs it: a new accelctl process each
 // time (start-up, argument parsing, reading and parsing the file, detection, PSO, LM, alignment, JSON to
 // /dev/null), timed by wall clock. Figures only.

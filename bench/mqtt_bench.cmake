@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # acceld-mqtt's figures (mqtt_bench.cpp): one bridge's CPU and memory at 1 Hz and 40 Hz, and one mosquitto
 # with 64 bridges at 10 Hz (messages delivered, latency from each sample's time to the subscriber). Uses
 # the MQTT tests' broker and boards, so it is built with the tests.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // acceld-mqtt's figures, measured from outside on this machine: Debian's mosquitto on 127.0.0.1,
 // acceld --simulate boards (40 Hz) each with its own acceld-mqtt, and one subscriber.
 //   1. one bridge at 1 Hz and at 40 Hz: CPU (% of one core, from the scheduler's accounting) and RSS;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Figures for the sampling path: RingBuffer push and read (alone and with readers on other threads),
 // and the sampler's cost to service the simulated ADXL345 per second of 40 Hz output.
 #include <atomic>

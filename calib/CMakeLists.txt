@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # acceld_calib: the pure calibration library (recordings, static detection, fits, coefficient
 # files, reports). No device, no sockets; deterministic for a given seed.
 add_library(acceld_calib STATIC

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Overlapping Allan deviation from the cumulative sum, and the slope-line readings of IEEE Std 1293.
 #include "calib/allan_deviation.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The overlapping Allan deviation of a still recording and the noise figures read from it (IEEE Std
 // 1293's way for accelerometers): white-noise density, bias instability, bias random walk.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The health test: a two-sided Gaussian test of the mean |g| - 1 over each window of still time
 // against the spread the calibration and the noise allow. See docs/NOISE.md for the numbers.
 #include "calib/calibration_health.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Calibration health in service: watches the still periods of normal use and says when |g| - 1 under
 // the calibration in force has moved beyond what the calibration's own fit and the sensor's noise
 // explain. Pure: fed calibrated samples and their times, no clock or device of its own.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Method dispatch, the checks behind each refusal, and the statistics of a result.
 #include "calib/calibrator.h"
 

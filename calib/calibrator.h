@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The calibration engine: static detection, the checks that refuse unusable data, and the methods
 // (six-position, pso, pso12, auto) behind one call.
 #pragma once

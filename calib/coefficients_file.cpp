@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // JSON encoding of the coefficients; nlohmann's exceptions are caught here and become Errors.
 #include "calib/coefficients_file.h"
 

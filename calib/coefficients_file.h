@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The calibration coefficient file: versioned JSON with the sensor it was made on, saved atomically and
 // loaded strictly.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Levenberg-Marquardt on the normal equations with analytic derivatives of |K (h - b)|.
 #include "calib/least_squares.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Levenberg-Marquardt polish of the fitness, and the parameters' standard errors from the Jacobian.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Model, fitness and data-driven starting point shared by every method.
 #include "calib/model.h"
 

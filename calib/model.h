@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The calibration model g = K (h - b), the paper's fitness, and the parameter vectors the optimisers move.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Text forms of a noise analysis. The SVG has no scripts or external references, as svg_report's.
 #include "calib/noise_report.h"
 

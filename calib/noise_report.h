@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The forms of a noise analysis: a table beside the datasheet's figures, JSON, Kalibr's imu.yaml and a
 // log-log Allan plot (SVG). Pure text; the caller writes it where it goes.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Kabsch's SVD solution, with the reflection removed.
 #include "calib/procrustes.h"
 

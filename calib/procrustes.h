@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Orthogonal Procrustes: the rotation that best maps measured directions onto known ones.
 #pragma once
 

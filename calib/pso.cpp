@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Standard PSO on a box, with a portable seeded generator so results repeat across platforms.
 #include "calib/pso.h"
 

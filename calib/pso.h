@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Standard PSO (Bratton & Kennedy 2007): constriction, ring (lbest) topology, a swarm of 50.
 #pragma once
 

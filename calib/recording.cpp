@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Recording loader: a single pass over the text with std::from_chars, so that 50k lines take milliseconds.
 #include "calib/recording.h"
 

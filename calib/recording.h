@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A raw accelerometer recording loaded from a file: CSV with a header, or imu_tk's whitespace columns.
 #pragma once
 

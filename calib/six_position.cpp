@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Six-position closed form and the recognition of the six faces among static intervals.
 #include "calib/six_position.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The paper's six-position method, equations (2)-(5) with their two typos corrected.
 #pragma once
 

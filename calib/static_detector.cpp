@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Static detection with prefix sums: O(n) for any window size.
 #include "calib/static_detector.h"
 

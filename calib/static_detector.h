@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Finds the intervals in which the device was held still: sliding-window variance against a threshold
 // learnt from the data itself.
 #pragma once

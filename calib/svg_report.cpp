@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Plain SVG text with no scripts or external references, so any browser shows it offline.
 #include "calib/svg_report.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A self-contained SVG report: the distribution of |g| before and after each method (the paper's
 // Figure 1) and the residual of each still pose.
 #pragma once

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # CPack: the Debian package acceld_VERSION_ARCH.deb, with the maintainer scripts, copyright file and
 # changelog of packaging/debian/ and the dependencies that dpkg-shlibdeps reads off the binaries.
 # packaging/build-deb.sh configures a build for /usr and runs `cpack -G DEB` in it.

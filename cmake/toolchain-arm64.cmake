@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # CMake toolchain for arm64 (Raspberry Pi OS 64-bit, Debian arm64) with Debian's cross compilers and
 # the multiarch :arm64 development packages; tests run under qemu-user.
 set(CMAKE_SYSTEM_NAME Linux)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Vocabulary shared by every component: errors as values, the injected clock, and opening the files a
 # user names.
 add_library(acceld_common STATIC regular_file.cpp)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The time source every component takes by injection, so that tests and the simulator control time.
 #pragma once
 

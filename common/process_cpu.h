@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The CPU time a process has used, from the scheduler's own accounting (/proc/PID/task/*/schedstat,
 // nanoseconds). utime and stime in /proc/PID/stat are sampled at the 100 Hz tick, and a daemon whose
 // wake-ups are timer-aligned is then overcharged, by close to twice at 40 Hz.

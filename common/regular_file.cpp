@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See regular_file.h.
 #include "common/regular_file.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Files named by a user (configuration, calibration, recordings, reports): read without blocking, so
 // that a FIFO or a device in their place never hangs the caller, only when regular, and size-bounded;
 // written atomically when they are files and in place (never renamed over) when they are not.

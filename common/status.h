@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Errors as values: nothing throws across a component boundary or the daemon's event loop.
 #pragma once
 

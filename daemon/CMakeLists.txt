@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # acceld_daemon: configuration, protocol, socket server, calibration session and the accelctl
 # commands; the two executables are thin mains over it.
 set(daemon_sources

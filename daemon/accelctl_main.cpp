@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // accelctl: the command-line client of acceld, the offline tools (probe, fit, noise) and the fleet view.
 // g++ 12 reports a false "potential null pointer dereference" in the std::string code that CLI11's
 // option parsing inlines here; the pragma covers the headers parsed first, where it points.

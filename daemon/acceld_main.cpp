@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // acceld: samples the ADXL345, applies the calibration and serves calibrated tilt on a Unix socket.
 // g++ 12 reports a false "potential null pointer dereference" in the std::string code that CLI11's
 // option parsing inlines here; the pragma covers the headers parsed first, where it points.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See calibration_session.h.
 #include "daemon/calibration_session.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The calibration session: a state machine fed with samples from the ring that asks for one
 // orientation at a time, waits for stillness, captures, rejects poses too close to earlier ones, and
 // hands the captured poses to the fit. Pure: no I/O, no clock of its own (sample times drive it).

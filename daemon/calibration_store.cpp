@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See calibration_store.h.
 #include "daemon/calibration_store.h"
 

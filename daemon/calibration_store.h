@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The calibration in force and its file, state_dir/calibration.json: loaded at start (refused when it
 // was made on another sensor, set aside when corrupt), replaced atomically after a session, reset.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See client_commands.h. Human output by default (a live line on a terminal, a guided prompt with a
 // progress bar for calibrate); --json prints the daemon's objects as they come, one a line.
 #include "daemon/client_commands.h"

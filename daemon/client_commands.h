@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // accelctl's daemon commands: read, watch, status, calibrate, calibration [show|reset|export].
 #pragma once
 

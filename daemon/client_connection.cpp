@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See client_connection.h.
 #include "daemon/client_connection.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // accelctl's side of the socket: connect, send one request a line, read the daemon's objects.
 #pragma once
 

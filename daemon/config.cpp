@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Reads acceld.toml with toml++, turning every problem into an Error that names the key and the line.
 #include "daemon/config.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // acceld's configuration: the TOML file (config/acceld.toml documents every key), validated into a
 // struct with every default in one place, and the iio-style mount matrix.
 #pragma once

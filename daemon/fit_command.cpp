@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // accelctl fit: offline calibration of a recording file, no daemon needed. Human summary, --json, a
 // comparison of the methods (--compare), an SVG report (--report) and a coefficient file (--output).
 #include "daemon/fit_command.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // accelctl fit: see fit_command.cpp.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See log.h. The prefix values are systemd/sd-daemon.h's SD_ERR ... SD_DEBUG.
 #include "daemon/log.h"
 

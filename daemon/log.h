@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Logging to stderr with sd-daemon priority prefixes ("<3>" ...), so journald keeps each line's level.
 #pragma once
 

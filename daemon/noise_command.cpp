@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // accelctl noise: the sensor's noise figures from the Allan deviation of a still recording, read from a
 // file (--input, offline) or recorded through the daemon (--duration). A table beside the datasheet's
 // figures, --json, Kalibr's imu.yaml (--kalibr) and a log-log plot (--report).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // accelctl noise: see noise_command.cpp.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // accelctl probe: the bring-up tool. Opens the ADXL345 directly (or the simulated one), prints its
 // DEVID, the configuration, the self-test verdict, a few seconds of samples and a noise summary.
 #include "daemon/probe_command.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // accelctl probe: see probe_command.cpp.
 #pragma once
 

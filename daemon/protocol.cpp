@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See protocol.h. Samples are formatted by hand (they are the hot path: one string per sample shared
 // by every watcher); everything else goes through nlohmann::json.
 #include "daemon/protocol.h"

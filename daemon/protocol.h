@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The socket protocol (docs/PROTOCOL.md): one JSON object a line each way, every object with a
 // "class". Parses requests strictly and formats the daemon's objects; no I/O here.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See sensor_runtime.h.
 #include "daemon/sensor_runtime.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The sensor side of acceld: the bus (the kernel's /dev/i2c-N or the simulated ADXL345), the
 // interrupt source, and the driver's Sampler writing the ring. The daemon's event loop services the
 // sampler itself (fd(), timeout_ms(), service()): one thread takes the interrupt and sends the sample,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See server.h. Samples are read from the ring once, by position, and formatted once per sample; each
 // watcher gets a copy appended to its bounded output buffer or, when that is full, loses the whole
 // message (counted and reported in its next SAMPLE). Writes never block; a slow client never delays

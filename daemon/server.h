@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // acceld's event loop: one epoll over the listening socket, the clients, the sampler's eventfd, timers
 // (status, watchdog), the fit worker's eventfd and a signalfd. Publishes samples from the ring to
 // watchers, answers requests, runs the calibration session. Nothing here throws or blocks.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # acceld_driver: the ADXL345 over /dev/i2c-N, its interrupt pin through libgpiod (or a timerfd), and
 # the sampler state machine that turns the device's FIFO into output samples.
 add_library(acceld_driver STATIC

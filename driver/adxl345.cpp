@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // ADXL345 register-level operations; see adxl345.h.
 #include "driver/adxl345.h"
 

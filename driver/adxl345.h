@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The ADXL345 driver: probe, configuration as a register table (written in standby, then read back),
 // single samples, FIFO drains, INT_SOURCE and the datasheet's self-test. It knows nothing of threads
 // or timing policy; the Sampler drives it.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The ADXL345 register map with the datasheet's names (Analog Devices ADXL345 data sheet, Rev. E,
 // Table 19 and "Register Definitions"), so that driver code never carries a bare register number.
 #pragma once

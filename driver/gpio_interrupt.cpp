@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // libgpiod 1.6 C++ binding behind InterruptSource. The binding throws; nothing escapes this file.
 #include "driver/gpio_interrupt.h"
 

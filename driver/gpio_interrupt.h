@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The ADXL345's INT pin through libgpiod 1.6: rising-edge events on one GPIO line, with the kernel's
 // CLOCK_MONOTONIC event timestamp. Chips are found by path, name or label and lines by offset or name,
 // because boards number them differently (the Raspberry Pi 5 header is gpiochip4, "pinctrl-rp1").

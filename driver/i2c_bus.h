@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The one seam between the ADXL345 driver and the wire: a single transfer. The kernel's /dev/i2c-N
 // and the simulated ADXL345 both sit behind it, so the driver code is the same in both cases.
 #pragma once

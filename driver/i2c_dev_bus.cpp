@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // /dev/i2c-N through the i2c-dev ioctls: I2C_FUNCS once, I2C_SLAVE per address, SMBus transfers.
 #include "driver/i2c_dev_bus.h"
 

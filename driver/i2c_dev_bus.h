@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // I2cBus over the kernel's i2c-dev interface (/dev/i2c-N). Register reads and writes go through the
 // SMBus ioctls (byte data, I2C block), which both the Raspberry Pi's controller and the kernel's
 // i2c-stub accept; I2C_RDWR is used only for transfers SMBus cannot express, and only when the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Bounded retries with exponential backoff around single I2C transfers.
 #include "driver/i2c_device.h"
 

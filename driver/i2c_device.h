@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Register access to one device on an I2cBus, with bounded retries on transient errors and errors
 // that say what was being done where ("read 6 bytes at 0x32 from 0x53 on /dev/i2c-1: Remote I/O error").
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Whatever tells the sampler that the ADXL345 has data: its INT pin through libgpiod, a timerfd that
 // paces FIFO polls when no pin is wired, or the simulated ADXL345's own interrupt line.
 #pragma once

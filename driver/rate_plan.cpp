@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The choice of native rate, averaging factor and watermark for an output rate.
 #include "driver/rate_plan.h"
 

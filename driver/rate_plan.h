@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // How a requested output rate is produced from the ADXL345's native data rates: which rate code,
 // how many device samples go into each output sample, and the FIFO watermark (docs/SAMPLING.md).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A fixed-capacity, overwrite-oldest ring of samples: one writer (the sampler), any number of
 // readers on other threads, no allocation after construction and no lock at all. Each slot is a
 // seqlock whose payload is held in atomic words (release stores, acquire loads), so readers never

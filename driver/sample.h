@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // What the sampler publishes: one output sample, in raw sensor counts and the sensor's own frame.
 #pragma once
 

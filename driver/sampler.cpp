@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The sampler state machine, FIFO servicing, timestamp reconstruction and block averaging.
 #include "driver/sampler.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The sampler: the explicit state machine that keeps an ADXL345 streaming (probe, configure, FIFO
 // reset, stream, fault, re-init), turns FIFO batches into timestamped, block-averaged output samples
 // in a RingBuffer, and counts every error, drop and re-initialisation. It runs inside the caller's event

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The kernel's open/ioctl/close behind SyscallInterface, with errno folded into the return value.
 #include "driver/syscall_interface.h"
 

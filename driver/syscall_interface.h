@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The system calls the /dev/i2c-N bus makes, behind an interface so that tests can check the exact
 // ioctl requests without a kernel device. Every call returns its result, or -errno on failure.
 #pragma once

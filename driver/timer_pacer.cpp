@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // timerfd behind InterruptSource.
 #include "driver/timer_pacer.h"
 

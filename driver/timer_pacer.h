@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // For boards with no INT pin wired: a CLOCK_MONOTONIC timerfd that paces FIFO_STATUS polls, often
 // enough that the FIFO stays well below full.
 #pragma once

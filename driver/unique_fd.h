@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Owns a file descriptor: closed exactly once, when the holder goes away.
 #pragma once
 

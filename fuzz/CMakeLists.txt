@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # libFuzzer harnesses for acceld's parsers of untrusted text: a standalone project built with clang
 #   cmake -S fuzz -B build-fuzz -DCMAKE_CXX_COMPILER=clang++
 # It compiles the parsers' own sources with coverage and ASan/UBSan; tools/fuzz.sh builds and runs it.

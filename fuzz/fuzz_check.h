@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Property checks for the fuzz harnesses: a violated property aborts, which libFuzzer reports as a crash
 // and saves the input that caused it.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Fuzzes the calibration-file loader (calib/coefficients_file.h parse_coefficients) with file contents.
 // Properties: nothing escapes as an exception, an accepted file holds finite coefficients with a
 // well-conditioned K and known units, and writing it out again (to_json_text) reads back identical.

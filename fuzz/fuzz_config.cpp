@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Fuzzes the configuration parser (daemon/config.h parse_config) with the text of an acceld.toml.
 // Properties: nothing escapes as an exception, every error names the file, and an accepted
 // configuration holds only values inside the documented ranges, with a mount matrix that parses back

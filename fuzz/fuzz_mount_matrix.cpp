@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Fuzzes the iio-style mount matrix parser (daemon/config.h parse_mount_matrix).
 // Properties: an accepted matrix is finite and orthonormal, a rotation unless it is a signed
 // permutation (those may mirror, as iio allows), and reading back its own digits gives the same matrix.

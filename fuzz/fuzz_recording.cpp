@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Fuzzes the recording loader (calib/recording.h parse_recording) with file contents.
 // Properties: nothing escapes as an exception, an accepted recording has at least one sample, finite
 // values, a time column that is absent or one entry per sample and never goes backwards, and the same

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Fuzzes the request parser (daemon/protocol.h parse_request) with the bytes of one client line.
 // Properties: nothing escapes as an exception, accepted requests respect the documented ranges, and the
 // ERROR line answering a refused request is one valid JSON object (the message may quote client bytes).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # acceld_mqtt: the MQTT bridge's pieces (settings, payloads and discovery, the bounded queue, the
 # broker and acceld connections, the event loop) and the fleet view behind `accelctl fleet`;
 # acceld-mqtt is a thin main over it. The bridge is a client of acceld's socket and links nothing of the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See acceld_link.h.
 #include "mqtt/acceld_link.h"
 

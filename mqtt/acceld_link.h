@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The bridge's connection to acceld's socket, never blocking: a non-blocking Unix socket whose fd goes
 // into the bridge's poll set, a line buffer, and the protocol's JSON objects (docs/PROTOCOL.md).
 #pragma once

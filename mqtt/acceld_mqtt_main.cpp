@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // acceld-mqtt: publishes acceld's calibrated tilt to an MQTT broker (docs/MQTT.md).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wnull-dereference"

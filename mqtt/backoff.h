@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Reconnection delays: doubling from a minimum to a maximum, each drawn in [d/2, d] from a seeded
 // generator, so that many bridges that lost one broker do not all come back in the same instant.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See bridge.h.
 #include "mqtt/bridge.h"
 

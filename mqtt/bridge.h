@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // acceld-mqtt's event loop: one thread, one poll() over acceld's socket, the broker's socket and the
 // signals. It keeps both connections up (each with its own backoff), turns the sample stream into tilt
 // messages at the configured rate, holds them in a bounded queue while the broker is away or slow, and

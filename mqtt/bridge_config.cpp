@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Reads mqtt.toml with toml++; every problem is an Error naming the key and the line.
 #include "mqtt/bridge_config.h"
 

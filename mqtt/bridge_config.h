@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The settings of acceld-mqtt: /etc/acceld/mqtt.toml, each also a command-line flag.
 #pragma once
 

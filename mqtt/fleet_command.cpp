@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See fleet_command.h.
 #include "mqtt/fleet_command.h"
 

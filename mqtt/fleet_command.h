@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `accelctl fleet`: subscribes to the boards' topics on a broker and shows the fleet (fleet_view.h).
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See fleet_view.h.
 #include "mqtt/fleet_view.h"
 

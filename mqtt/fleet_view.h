@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The fleet view behind `accelctl fleet`: every board under a topic pattern, from its retained
 // availability and status and its latest tilt message. Pure: the caller feeds messages and the time.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See mqtt_client.h.
 #include "mqtt/mqtt_client.h"
 

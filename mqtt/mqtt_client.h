@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // One connection to an MQTT broker through libmosquitto, driven by the caller's poll loop (no thread of
 // libmosquitto's own): fd(), want_write() and loop_*() go into the caller's poll(); callbacks report
 // CONNACK, disconnection, delivery and incoming messages.

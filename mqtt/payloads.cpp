@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See payloads.h.
 #include "mqtt/payloads.h"
 

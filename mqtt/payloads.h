@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The bridge's topics and JSON payloads: tilt (the mean of the samples since the previous message),
 // availability, status and the Home Assistant discovery configs. Pure functions, no I/O.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The bridge's bounded queue of messages not yet handed to the broker connection: while the broker is
 // away, or while the connection has not drained what it already has. Full: the oldest is dropped and
 // counted, so the newest readings go out first when the broker is back and memory stays bounded.

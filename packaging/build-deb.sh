@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Builds acceld_VERSION_ARCH.deb from a checkout: configures BUILD_DIR (default build-pkg) for /usr
 # without tests or benchmarks, builds (programs and manual pages), runs CPack, and prints the
 # package's path on the last line. Extra arguments go to CMake (cross builds pass their toolchain

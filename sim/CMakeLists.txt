@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # acceld_sim: the simulated ADXL345 (register model behind driver::I2cBus) and its physics (motions, the
 # paper's error model, recording, scenarios). It uses only the driver's interface headers.
 add_library(acceld_sim STATIC

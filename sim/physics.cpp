@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Motions, the paper's error model, recording and the demo scenarios of the simulated ADXL345.
 #include "sim/physics.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Physics of a simulated accelerometer, with no registers: how the device moves (Motion), how an
 // imperfect sensor turns the specific force into counts (ErrorModel, the paper's eq. 1), and recording.
 #pragma once

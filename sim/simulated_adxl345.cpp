@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The register-level ADXL345 model: lazily generated samples at exact ODR ticks, FIFO modes,
 // INT_SOURCE/INT_ENABLE/INT_MAP and the two interrupt pins, output encodings and injected faults.
 #include "sim/simulated_adxl345.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A register-level ADXL345 (datasheet Rev E) behind the driver's I2C seam: register file, FIFO,
 // interrupts on INT1/INT2, output encodings, fed by the physics of sim/physics.h, with fault injection.
 // A test fixture and demo mode; the driver code on top of it is the real one.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Install rules: the programs, the systemd units, the sysusers.d and udev files, the configuration
 # (a conffile in the package) and the guides the manual pages name; plus the CTest that checks the units.
 

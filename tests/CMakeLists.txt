@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # One test executable per component; each links only the library it tests (and the simulator
 # where it needs a device).
 include(GoogleTest)

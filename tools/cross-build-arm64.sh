@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Cross-builds acceld for arm64 with Debian's crossbuild-essential-arm64 and the :arm64 development
 # packages, runs the tests but the hardening suite under qemu-user (CMAKE_CROSSCOMPILING_EMULATOR) and builds
 # acceld_VERSION_arm64.deb, the package for a Raspberry Pi with a 64-bit OS, without building on the board.

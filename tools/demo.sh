@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # The README's first command: installs what is missing, builds, starts acceld on the simulated ADXL345
 # with a temporary socket and state directory, calibrates it unattended with `accelctl calibrate`, shows
 # the calibrated pitch and roll for a few seconds, then stops the daemon and removes what it made.

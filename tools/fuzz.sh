@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: MIT
 # Builds the libFuzzer harnesses in fuzz/ with clang and runs each for SECONDS on a scratch copy of its
 # seed corpus (the repository's corpus is never written). Exits non-zero if any fuzzer finds a crash, a
 # leak, a timeout or runs out of memory; prints one line per fuzzer with its executions and coverage.

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Installs the Debian 12 packages acceld needs to build and test, skipping what is already there.
 set -euo pipefail
 packages=(build-essential cmake pkg-config git scdoc man-db

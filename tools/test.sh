@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Installs what is missing, builds warning-free and runs every test. BUILD_DIR and extra CMake
 # arguments (e.g. -DACCELD_SANITIZE=thread) may be given: tools/test.sh -DACCELD_SANITIZE=thread
 set -euo pipefail

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Manual pages: every docs/man/NAME.SECTION.scd is rendered with scdoc into NAME.SECTION, compressed
 # the way Debian installs pages (gzip -9n) and installed into man/manSECTION; a CTest checks that each
 # page renders without a warning from man and groff.

@@ -1,4 +1,5 @@
 accelctl(1)
+; SPDX-License-Identifier: MIT
 
 # NAME
 

@@ -1,4 +1,5 @@
 acceld-mqtt(1)
+; SPDX-License-Identifier: MIT
 
 # NAME
 

@@ -1,4 +1,5 @@
 acceld(8)
+; SPDX-License-Identifier: MIT
 
 # NAME
 

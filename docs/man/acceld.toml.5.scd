@@ -1,4 +1,5 @@
 acceld.toml(5)
+; SPDX-License-Identifier: MIT
 
 # NAME
 

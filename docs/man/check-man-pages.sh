@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Renders each manual page given with man --warnings and with groff -ww; any warning or error, or a
 # page that is missing or renders nothing, fails the test.
 # usage: docs/man/check-man-pages.sh PAGE...

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The calibration engine. The simulator's physics makes the acceptance recordings; the library itself
 # never links it.
 add_executable(calib_tests

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Issue 3's acceptance, measured on recordings made by the simulator's physics (the paper's error model,
 // datasheet noise) and on the real recordings in tests/data. Each test prints the figures it checks.
 #include <cmath>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Allan deviation and the noise figures, on recordings whose noise is known: white noise plus a bias
 // random walk generated here (seeded), and the simulator's datasheet noise.
 #include <cmath>

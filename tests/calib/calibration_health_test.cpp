@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Calibration health on the simulator's physics: a stable sensor through an hour of use never drifts,
 // a 20 mg offset drift along gravity is found within two minutes of still time. Sample times are the
 // recording's (the monitor has no clock of its own), so an hour runs in about a second.

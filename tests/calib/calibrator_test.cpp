@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The engine on synthetic recordings with a known truth: each method, each refusal, the result's fields.
 #include <algorithm>
 #include <cstdio>

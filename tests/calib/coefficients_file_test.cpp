@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Coefficient file: round trip, atomic save, and each way a file can be corrupt.
 #include <cstdlib>
 #include <filesystem>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The forms of a noise analysis: the table beside the datasheet, JSON, Kalibr's imu.yaml, the SVG.
 #include <cmath>
 #include <random>

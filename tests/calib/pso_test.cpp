@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Standard PSO as an optimiser: convergence, determinism per seed, bounds.
 #include <gtest/gtest.h>
 

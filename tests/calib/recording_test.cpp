@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Recording loader: layouts, header names, units hints and the errors for bad input.
 #include <gtest/gtest.h>
 #include <sys/stat.h>

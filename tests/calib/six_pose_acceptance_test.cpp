@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Six faces placed by hand, the common real recording: auto against the 9-parameter optimum of the same
 // still samples (|g|) and against six-position (tilt over the paper's sweeps), across placement error, rate
 // and units. Each case prints its figures.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The corrected six-position equations, checked against their derivation from h = b + M g.
 #include <gtest/gtest.h>
 

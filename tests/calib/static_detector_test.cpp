@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Static detection: intervals found where the device is still, moving and saturated samples kept out.
 #include <gtest/gtest.h>
 

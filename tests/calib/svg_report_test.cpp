@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The SVG report: self-contained, one curve and legend entry per series, one marker per pose residual.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Recordings with a known truth for the calibration tests: synthetic poses generated here, or the
 // simulator's physics (paper-like error model, datasheet noise).
 #pragma once

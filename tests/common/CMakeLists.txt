@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The shared vocabulary: opening user-named files.
 add_executable(common_tests regular_file_test.cpp)
 target_link_libraries(common_tests PRIVATE acceld_common GTest::gtest_main)

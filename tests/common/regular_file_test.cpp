@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // RegularFile: a FIFO, a directory or a device never blocks and is refused; sizes are bounded.
 #include <chrono>
 #include <cstdlib>

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # daemon_tests: unit tests of the daemon's pieces, and end-to-end tests that start the real acceld (and
 # accelctl) on a temporary socket and state directory with the simulated sensor.
 add_executable(daemon_tests

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The calibration session state machine, fed with synthetic samples on a synthetic timeline.
 #include <cstdio>
 #include <random>

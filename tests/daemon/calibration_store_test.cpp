@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // CalibrationStore: what is corrupt (read and unparsable) and what is not (not read), what it removes,
 // the names it sets files aside under, and a reset that changes nothing unless the file went.
 #include <filesystem>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Configuration parsing: defaults, every key, and errors that name the key and the line.
 #include <filesystem>
 #include <fstream>

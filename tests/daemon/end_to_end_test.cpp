@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // End-to-end: the real acceld binary on the simulated sensor (or a replayed recording), talked to over
 // its real socket, and the real accelctl. Waits are bounded so that a broken daemon fails, not hangs;
 // nothing asserts on speed.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // accelctl noise end to end: offline on recording files (and the refusals), and recorded through the
 // real acceld on the simulated sensor.
 #include <cmath>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Request parsing and the SAMPLE formatting.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // SensorRuntime as the event loop drives it: waits on fd() for at most timeout_ms(), then service(),
 // against the simulated ADXL345 on the real clock; and the realtime priority it gives the loop when the
 // FIFO's room needs it, which the threads the loop starts must not inherit.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See test_daemon.h.
 #include "test_daemon.h"
 

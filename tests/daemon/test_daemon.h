@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // End-to-end test fixture: the real acceld process on a temporary socket and state directory, and a
 // client of its real socket.
 #pragma once

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # driver_tests: the driver against the simulated ADXL345, and the i2c-dev layer against a recording
 # syscall interface. probe_command_tests: end-to-end runs of the accelctl binary.
 add_executable(driver_tests

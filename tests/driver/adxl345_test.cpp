@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The ADXL345 driver against the simulated device: probe, register tables, bursts, FIFO, INT_SOURCE,
 // self-test and scale factors.
 #include <cerrno>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // GpioInterrupt lookups fail clearly on a machine without the chip, and skip chips they cannot open;
 // TimerPacer basics.
 #include <cerrno>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // I2cDevBus against a recording syscall interface: the exact ioctl requests it builds, without a
 // kernel device.
 #include <cstring>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // I2cDevice: retries, their bound and backoff, counters, and the context errors carry.
 #include <deque>
 #include <vector>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // End to end: runs the real `accelctl probe` binary and checks what it reports.
 #include <cstdio>
 #include <string>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The choice of native rate, averaging factor and watermark for each output rate.
 #include <cerrno>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // RingBuffer: wrap-around, gap detection by readers, and several readers against a writer (this
 // one is meant to run under ThreadSanitizer too).
 #include <atomic>

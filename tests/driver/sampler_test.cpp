@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The sampler state machine against the simulated ADXL345 on a ManualClock: streaming and block
 // averaging, timestamps and sequence numbers over FIFO batches, FIFO drains under scheduling delays,
 // overruns, and re-initialisation after every injected fault.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Shared test fixtures: a bus that records the transfers it forwards to the simulated ADXL345, and
 // a sleep that advances the ManualClock (so retries and self-test waits take simulated time).
 #pragma once

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # End-to-end hardening tests: the real acceld process on the simulated sensor and its real socket.
 # Faults, persistence under crashes, load and access control. Long cases carry the label "long";
 # `ctest -L hardening -LE long` runs the quick ones.

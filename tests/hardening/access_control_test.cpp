@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Access control with real second users: whoever may open the socket (its group) reads; only root and
 // members of socket.admin_group may calibrate, cancel or reset, checked by the daemon with SO_PEERCRED;
 // everyone else gets a "permission" ERROR (accelctl exits 77). No request makes the daemon open or

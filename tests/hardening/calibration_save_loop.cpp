@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A process that saves a calibration over and over with calib's save function, alternating two
 // versions, until it is killed: the victim of the crash-during-save test. Prints "ready" once the
 // first save completed so that the test kills it only while it is saving.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // What the hardening tests share: a scratch directory, the real acceld started as a child process on
 // the simulated sensor, a line-oriented client of its socket, /proc readings of the daemon, and a
 // datagram socket standing in for systemd's NOTIFY_SOCKET. Every wait is bounded.

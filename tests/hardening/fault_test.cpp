@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Faults injected into a running simulated daemon through its simulate_fault request (admins only,
 // --simulate only): NACK bursts, bus timeouts, a device reset, a wrong DEVID, stuck data, the sensor
 // vanishing and coming back. For each the daemon keeps serving, `status` names and counts the fault,

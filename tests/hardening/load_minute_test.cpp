@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The long load case: 256 clients connected, 64 of them watching at 40 Hz for a minute; every watcher
 // that keeps up must receive every sample (continuous seq, nothing dropped). Label "long".
 #include <string>

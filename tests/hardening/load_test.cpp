@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Load and hostile clients against the real daemon: the client limit and its refusal, a client that
 // stops reading (bounded memory, nobody else affected), 10,000 connect/disconnect cycles (no descriptor
 // or memory left behind), over-long lines, binary garbage, half-open and idle connections.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Shared by the load tests: reads the SAMPLE streams of many watching clients at once and checks that
 // each one's sequence numbers are continuous (nothing lost, nothing dropped).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Persistence under crashes and hostile files: a process saving a calibration is killed with SIGKILL
 // at random moments (seeded) and the file must always be the old version or the new one, intact; the
 // real daemon started on a hostile calibration file reports it clearly, keeps it aside and runs

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: MIT
 # Inside the real-kernel test VM (root, systemd as PID 1): loads i2c-dev, i2c-stub and gpio-sim,
 # installs the acceld package, plays the ADXL345 through the stub's registers and INT1 through a
 # gpio-sim line (sensor_player, at the rate plan acceld reports), and checks the daemon as a user

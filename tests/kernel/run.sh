@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # The real-kernel test: boots Debian 12's own kernel (linux-image-amd64) under qemu-system-x86_64 (TCG)
 # on a debootstrap root filesystem with systemd as PID 1, with i2c-dev, i2c-stub and an out-of-tree
 # gpio-sim; installs the acceld .deb inside and runs tests/kernel/guest-test.sh there, which plays the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 /* sensor_player: plays an ADXL345 in i2c-stub's register file for the real-kernel test, so that acceld
  * meets something that behaves like a sensor: noisy samples that follow scripted poses, a FIFO count
  * and INT_SOURCE as at a watermark interrupt, and an INT1 edge through a gpio-sim line's pull file,

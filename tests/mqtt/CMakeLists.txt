@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # mqtt_tests: the bridge's pieces. mqtt_broker_tests: the real acceld-mqtt against Debian's mosquitto,
 # started by each test on 127.0.0.1 at a free port with its own configuration (TLS certificates and
 # password files made in the test with openssl and mosquitto_passwd), and acceld --simulate boards.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // acceld-mqtt against the real mosquitto, one or two boards at a time: what it publishes, the retained
 // topics, the faults on either side, TLS and passwords, refusals that must not restart in a loop, and
 // the fleet view.

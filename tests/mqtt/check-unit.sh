@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Checks the configured acceld-mqtt.service: `systemd-analyze verify` must print nothing, and
 # `systemd-analyze security --offline=yes` must rate it at most 2.0.
 # usage: check-unit.sh UNIT_DIR ACCELD_MQTT_BINARY

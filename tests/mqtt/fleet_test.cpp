@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The fleet case (label "long"): 16 simulated boards, each acceld --simulate with its own acceld-mqtt at
 // 1, 2, 5 or 10 Hz, for 30 s against one mosquitto; then a kill -9 of one bridge and a SIGSTOP of
 // another (offline by the will: at once for the killed one, after the keep-alive for the stopped one,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See mqtt_fixture.h.
 #include "tests/mqtt/mqtt_fixture.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // What the broker tests share: Debian's mosquitto on 127.0.0.1 at a free port with its own
 // configuration, acceld-mqtt as a child process, a subscriber (libmosquitto on its own thread) that
 // records every message with its arrival time, and TLS material made with openssl. Every wait is bounded.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Unit tests of the bridge's pure pieces: settings, topics and payloads, the rate gate, the bounded
 // queue, the backoff, the fleet view and the Home Assistant discovery configs.
 #include <cmath>

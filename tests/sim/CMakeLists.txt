@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The simulated ADXL345 and its physics.
 add_executable(sim_tests
   physics_test.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Tests of the simulator's physics: motions, the paper's error model, recording, scenarios.
 #include <cmath>
 

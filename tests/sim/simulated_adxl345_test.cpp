@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Tests of the register-level ADXL345 model: registers, rates, FIFO, interrupts, encodings, faults.
 #include <cmath>
 #include <thread>

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Checks the configured acceld units: `systemd-analyze verify` must print nothing at all (it exits 0 on
 # bad values, so any output is a failure), `systemd-analyze security --offline=yes` must rate the
 # service at most 1.5, and the sysusers.d file must create the user and the groups it names.
