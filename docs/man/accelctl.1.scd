@@ -13,6 +13,8 @@ accelctl - read, watch and calibrate the ADXL345 tilt sensor served by acceld
 
 *accelctl* *fit* *--input* _FILE_ [_OPTIONS_]
 
+*accelctl* *noise* *--input* _FILE_ | *--duration* _SECONDS_ [_OPTIONS_]
+
 *accelctl* *fleet* *--broker* _URL_ [*--prefix* _PATTERN_] [*--json*|*--once*]
 
 # DESCRIPTION
@@ -130,6 +132,34 @@ opens the sensor's I2C bus directly, and *fit* calibrates from a recording file.
 
 	*--json*
 		Print one JSON object instead of the summary.
+
+# NOISE COMMAND
+
+*noise* *--input* _FILE_ | *--duration* _SECONDS_ [_OPTIONS_]
+	The sensor's noise figures from the overlapping Allan deviation of each axis: white-noise density
+	(g/sqrt(Hz), at tau = 1 s), bias instability (the floor) and bias random walk (g/sqrt(s), at tau =
+	3 s), each with the range of tau it was read from, beside the datasheet's figures. The device must be
+	held still throughout: a recording that moved is refused (exit 65).
+
+	*--input* _FILE_
+		A recording in the formats *fit* reads.
+
+	*--duration* _SECONDS_
+		Record that long through the daemon instead (10 to 86400 s); *--save* _FILE_ keeps the
+		recording as CSV.
+
+	*--json*
+		One JSON object: *axes.x|y|z.noise_density*, *.bias_instability*, *.random_walk*, and the
+		curve as *allan* pairs.
+
+	*--kalibr* _FILE_
+		Write Kalibr's *imu.yaml* (SI units).
+
+	*--report* _FILE_
+		Write the log-log Allan plot with the fitted lines (SVG).
+
+	*--units*, *--rate*, *--lsb-per-g*, *--range*, *--ten-bit*
+		Describe a recording that does not say it itself.
 
 # FLEET COMMAND
 
