@@ -421,56 +421,11 @@ if [ "$failures" -ne 0 ]; then
     journalctl -u acceld.service --no-pager -o cat 2>/dev/null | tail -n 30 | sed 's/^/#   journal: /'
 fi
 
-# --- The MQTT bridge, against a mosquitto of its own on the guest's loopback. ---
-check "acceld-mqtt.service is installed and disabled until configured" \
-    test "$(systemctl is-enabled acceld-mqtt.service 2>&1)" = disabled
-mqtt_port=18830
-printf 'listener %s 127.0.0.1\nallow_anonymous true\n' "$mqtt_port" >/tmp/mosquitto.conf
-mosquitto -c /tmp/mosquitto.conf -d
-check "a mosquitto broker listens on 127.0.0.1:$mqtt_port" \
-    wait_for 20 mosquitto_pub -h 127.0.0.1 -p "$mqtt_port" -t acceld-test/ping -m ping
-cat >/etc/acceld/mqtt.toml <<MQTT
-broker = "mqtt://127.0.0.1:$mqtt_port"
-client_id = "guest"
-rate_hz = 2
-homeassistant = true
-MQTT
-check "systemctl start acceld-mqtt" timeout 60 systemctl start acceld-mqtt.service
-mqtt_get() { # mqtt_get TOPIC: the first message (retained or new) within 20 s
-    mosquitto_sub -h 127.0.0.1 -p "$mqtt_port" -t "$1" -C 1 -W 20
-}
-check "the bridge publishes availability online (retained)" \
-    test "$(mqtt_get acceld/guest/availability)" = online
-tilt_published() {
-    local msg
-    msg=$(mqtt_get acceld/guest/tilt) || return 1
-    echo "$msg"
-    jq -e '(.pitch | type) == "number" and (.roll | type) == "number" and (.g | length) == 3 and
-        (.seq | type) == "number"' <<<"$msg" >/dev/null
-}
-check "the bridge publishes the player's tilt to acceld/guest/tilt" tilt_published
-note "tilt: $(cat /tmp/check.out)"
-discovery_published() {
-    local msg
-    msg=$(mqtt_get 'homeassistant/sensor/guest/+/config') || return 1
-    jq -e '.unique_id and .state_topic and .availability_topic and .device' <<<"$msg" >/dev/null
-}
-check "Home Assistant discovery configs are retained under homeassistant/sensor/guest/" discovery_published
-check "the bridge runs as a dynamic user without devices, in group acceld" \
-    bash -c 'systemctl show -P DynamicUser acceld-mqtt.service | grep -qx yes &&
-        systemctl show -P DevicePolicy acceld-mqtt.service | grep -qx closed'
-check "systemctl stop acceld-mqtt leaves availability offline (retained)" \
-    bash -c "timeout 30 systemctl stop acceld-mqtt.service &&
-        test \"\$(mosquitto_sub -h 127.0.0.1 -p $mqtt_port -t acceld/guest/availability -C 1 -W 10)\" = offline"
-pkill -x mosquitto
-note "MQTT bridge checked after $(elapsed) s"
-
 # --- Removal. ---
 check "dpkg --purge acceld" timeout 120 dpkg --purge acceld
 purged() {
     ! systemctl is-active acceld.socket && [ ! -e "$socket" ] && [ ! -e /var/lib/acceld ] &&
-        [ ! -e /etc/acceld ] && [ ! -e /lib/systemd/system/acceld.service ] && ! command -v acceld &&
-        [ ! -e /lib/systemd/system/acceld-mqtt.service ] && ! command -v acceld-mqtt
+        [ ! -e /etc/acceld ] && [ ! -e /lib/systemd/system/acceld.service ] && ! command -v acceld
 }
 check "purge leaves no unit, socket, state or configuration behind" purged
 
