@@ -28,17 +28,22 @@ set(ACCELD_FUZZ_SANITIZERS "address,undefined" CACHE STRING "Sanitizers linked i
 add_compile_options(-Wall -Wextra -fno-omit-frame-pointer -fno-sanitize-recover=all
                     -fsanitize=fuzzer-no-link,${ACCELD_FUZZ_SANITIZERS})
 
-# The code under test, exactly as the daemon and the calibration library compile it.
+# The code under test, exactly as the daemon and the calibration library compile it: the parsers, the
+# calibration library they call (method names, coefficient bounds) and common's file reading.
+add_library(fuzz_common STATIC ${ACCELD_ROOT}/common/regular_file.cpp)
+target_include_directories(fuzz_common PUBLIC ${ACCELD_ROOT})
+
+file(GLOB fuzz_calib_sources ${ACCELD_ROOT}/calib/*.cpp)
+add_library(fuzz_calib_parsers STATIC ${fuzz_calib_sources})
+target_include_directories(fuzz_calib_parsers PUBLIC ${ACCELD_ROOT})
+target_link_libraries(fuzz_calib_parsers PUBLIC fuzz_common Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_compile_options(fuzz_calib_parsers PRIVATE -fno-math-errno)
+
 add_library(fuzz_daemon_parsers STATIC ${ACCELD_ROOT}/daemon/protocol.cpp ${ACCELD_ROOT}/daemon/config.cpp)
 target_include_directories(fuzz_daemon_parsers PUBLIC ${ACCELD_ROOT} ${TOMLPLUSPLUS_INCLUDE_DIR})
 target_compile_definitions(fuzz_daemon_parsers PUBLIC ACCELD_VERSION="fuzz")
-target_link_libraries(fuzz_daemon_parsers PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
-
-add_library(fuzz_calib_parsers STATIC ${ACCELD_ROOT}/calib/coefficients_file.cpp
-                                      ${ACCELD_ROOT}/calib/recording.cpp)
-target_include_directories(fuzz_calib_parsers PUBLIC ${ACCELD_ROOT})
-target_link_libraries(fuzz_calib_parsers PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
-target_compile_options(fuzz_calib_parsers PRIVATE -fno-math-errno)
+target_link_libraries(fuzz_daemon_parsers PUBLIC fuzz_calib_parsers fuzz_common Eigen3::Eigen
+                      nlohmann_json::nlohmann_json)
 
 function(acceld_fuzzer name library)
   add_executable(${name} ${name}.cpp)
