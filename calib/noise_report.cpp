@@ -8,6 +8,8 @@
 #include <cstdarg>
 #include <cstdio>
 
+#include "calib/svg_report.h"
+
 namespace acceld::calib {
 namespace {
 
@@ -59,30 +61,6 @@ nlohmann::json figure_json(const NoiseFigure& f)
 nlohmann::json optional_json(const std::optional<double>& v)
 {
     return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
-}
-
-std::string escape(const std::string& s)
-{
-    std::string out;
-    for (char c : s) {
-        switch (c) {
-        case '<':
-            out += "&lt;";
-            break;
-        case '>':
-            out += "&gt;";
-            break;
-        case '&':
-            out += "&amp;";
-            break;
-        case '"':
-            out += "&quot;";
-            break;
-        default:
-            out += c;
-        }
-    }
-    return out;
 }
 
 } // namespace
@@ -244,7 +222,7 @@ std::string render_allan_svg(const std::string& title, const NoiseAnalysis& a)
     std::string s = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + n2(kW) + "\" height=\"" + n2(kH)
         + "\" font-family=\"sans-serif\" font-size=\"12\">\n";
     s += "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-    s += "<text x=\"" + n2(kLeft) + "\" y=\"24\" font-size=\"15\">" + escape(title) + "</text>\n";
+    s += "<text x=\"" + n2(kLeft) + "\" y=\"24\" font-size=\"15\">" + svg_escape(title) + "</text>\n";
     s += "<clipPath id=\"plot\"><rect x=\"" + n2(kLeft) + "\" y=\"" + n2(kTop) + "\" width=\"" + n2(pw)
         + "\" height=\"" + n2(ph) + "\"/></clipPath>\n";
     // Decade grid and labels.
@@ -304,7 +282,7 @@ std::string render_allan_svg(const std::string& title, const NoiseAnalysis& a)
         s += "<text x=\"" + n2(lx + 28) + "\" y=\"" + n2(ly + 4) + "\">axis " + kAxisNames[k] + "</text>\n";
         auto legend_line = [&](int row, const std::string& text) {
             s += "<text x=\"" + n2(lx + 4) + "\" y=\"" + n2(ly + 4 + 15 * row) + "\" font-size=\"10\">"
-                + escape(text) + "</text>\n";
+                + svg_escape(text) + "</text>\n";
         };
         legend_line(1,
             "N " + (x.noise_density.value ? format("%.1f", *x.noise_density.value * 1e6) : std::string("-"))

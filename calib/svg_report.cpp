@@ -20,7 +20,23 @@ std::string num(double v)
     return buf;
 }
 
-std::string escape(const std::string& s)
+double stddev(const std::vector<double>& v)
+{
+    if (v.empty())
+        return 0;
+    double m = 0;
+    for (double x : v)
+        m += x;
+    m /= static_cast<double>(v.size());
+    double s = 0;
+    for (double x : v)
+        s += (x - m) * (x - m);
+    return std::sqrt(s / static_cast<double>(v.size()));
+}
+
+} // namespace
+
+std::string svg_escape(const std::string& s)
 {
     std::string out;
     for (char c : s) {
@@ -43,22 +59,6 @@ std::string escape(const std::string& s)
     }
     return out;
 }
-
-double stddev(const std::vector<double>& v)
-{
-    if (v.empty())
-        return 0;
-    double m = 0;
-    for (double x : v)
-        m += x;
-    m /= static_cast<double>(v.size());
-    double s = 0;
-    for (double x : v)
-        s += (x - m) * (x - m);
-    return std::sqrt(s / static_cast<double>(v.size()));
-}
-
-} // namespace
 
 std::vector<double> magnitudes(const FitPoints& points, const Coefficients& c)
 {
@@ -95,7 +95,7 @@ std::string render_svg_report(const std::string& title, const std::vector<Report
         + num(W) + "\" height=\"" + num(H) + "\" viewBox=\"0 0 " + num(W) + " " + num(H)
         + "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" "
           "fill=\"white\"/>\n";
-    svg += "<text x=\"" + num(left) + "\" y=\"24\" font-size=\"16\">" + escape(title) + "</text>\n";
+    svg += "<text x=\"" + num(left) + "\" y=\"24\" font-size=\"16\">" + svg_escape(title) + "</text>\n";
 
     // Histogram range: the 0.5 % .. 99.5 % span of every series together, at least +-10 mg around 1 g.
     std::vector<double> all;
@@ -148,7 +148,7 @@ std::string render_svg_report(const std::string& title, const std::vector<Report
         const double ly = top + 16 + 18 * static_cast<double>(s);
         svg += "<rect x=\"" + num(W - right + 15) + "\" y=\"" + num(ly - 10)
             + "\" width=\"12\" height=\"12\" fill=\"" + colour + "\"/>\n<text x=\"" + num(W - right + 32)
-            + "\" y=\"" + num(ly) + "\">" + escape(series[s].label) + ": std "
+            + "\" y=\"" + num(ly) + "\">" + svg_escape(series[s].label) + ": std "
             + num(1000 * stddev(series[s].magnitudes)) + " mg</text>\n";
     }
 

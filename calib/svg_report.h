@@ -23,6 +23,9 @@ ReportSeries report_series(const PreparedData& data, const CalibrationResult& re
 // The raw data with only the nominal scale, as in the paper's "before" histogram.
 ReportSeries raw_series(const PreparedData& data);
 
+// Text made safe for an SVG (XML) element or attribute.
+std::string svg_escape(const std::string& s);
+
 std::string render_svg_report(const std::string& title, const std::vector<ReportSeries>& series);
 
 } // namespace acceld::calib
