@@ -47,4 +47,8 @@ fi
 grep -q '^RestartPreventExitStatus=.*\b78\b' "$unit_dir/acceld-mqtt.service" || fail "78 may be restarted in a loop"
 grep -q '^RestrictAddressFamilies=AF_UNIX AF_INET AF_INET6$' "$unit_dir/acceld-mqtt.service" \
   || fail "RestrictAddressFamilies= is not AF_UNIX AF_INET AF_INET6"
+# The bridge copes without the network; pulling in network-online.target made each start wait for
+# systemd-networkd-wait-online (2 min without a link).
+grep -Eq '^(Wants|Requires)=.*network-online\.target' "$unit_dir/acceld-mqtt.service" \
+  && fail "the unit pulls in network-online.target: a start waits for the network"
 [ "$failures" -eq 0 ]
