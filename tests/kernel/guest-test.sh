@@ -2,8 +2,9 @@
 # SPDX-License-Identifier: MIT
 # Inside the real-kernel test VM (root, systemd as PID 1): loads i2c-dev, i2c-stub and gpio-sim,
 # installs the acceld package, plays the ADXL345 through the stub's registers and INT1 through a
-# gpio-sim line (sensor_player, at the rate plan acceld reports), and checks the daemon as a user
-# would meet it. Prints TAP-style "ok"/"not ok" lines.
+# gpio-sim line (sensor_player, at the rate plan acceld reports), and checks the daemon, and the MQTT
+# bridge against a mosquitto on the loopback, as a user would meet them. Prints TAP-style "ok"/"not ok"
+# lines.
 set -u
 export PATH=/usr/sbin:/usr/bin:/sbin:/bin
 number=0
@@ -414,6 +415,129 @@ admin_may_reset() {
 }
 check "a member of acceld-admin may reset the calibration" admin_may_reset
 
+# --- The MQTT bridge, as a user sets it up (docs/MQTT.md), against a mosquitto of its own on the
+# guest's loopback with password authentication, the password given to the unit as a credential. The
+# guest has no network link: the bridge must start without waiting for one. ---
+mqtt_unit=acceld-mqtt.service
+mqtt_failures_before=$failures
+check "acceld-mqtt is installed, and its unit disabled until configured" \
+    bash -c "command -v acceld-mqtt && test \"\$(systemctl is-enabled $mqtt_unit)\" = disabled"
+not_started_unconfigured() { # ConditionPathExists=/etc/acceld/mqtt.toml
+    timeout 30 systemctl start "$mqtt_unit" || return 1
+    local state
+    state=$(systemctl show -P ActiveState "$mqtt_unit"),$(systemctl show -P ConditionResult "$mqtt_unit")
+    echo "ActiveState,ConditionResult: $state"
+    [ "$state" = inactive,no ]
+}
+check "without /etc/acceld/mqtt.toml, systemctl start leaves it inactive (its condition fails)" \
+    not_started_unconfigured
+mqtt_dir=/run/acceld-test/mqtt
+mqtt_port=18830
+mqtt_user=guest
+mqtt_secret=tilt-$RANDOM$RANDOM
+mkdir -p "$mqtt_dir"
+mosquitto_passwd -b -c "$mqtt_dir/passwd" "$mqtt_user" "$mqtt_secret"
+chmod 0644 "$mqtt_dir/passwd" # mosquitto drops root for its own user before it reads it
+printf 'listener %s 127.0.0.1\nallow_anonymous false\npassword_file %s\n' "$mqtt_port" "$mqtt_dir/passwd" \
+    >"$mqtt_dir/mosquitto.conf"
+mosquitto -c "$mqtt_dir/mosquitto.conf" >"$mqtt_dir/mosquitto.log" 2>&1 &
+mosquitto_pid=$!
+mqtt_sub() { mosquitto_sub -h 127.0.0.1 -p "$mqtt_port" -u "$mqtt_user" -P "$mqtt_secret" "$@"; }
+check "a mosquitto broker with password authentication listens on 127.0.0.1:$mqtt_port" \
+    wait_for 20 mosquitto_pub -h 127.0.0.1 -p "$mqtt_port" -u "$mqtt_user" -P "$mqtt_secret" -t ping -m ping
+# A pose with a pitch to find again in the payloads: x = -128, z = 222 counts is pitch 30.0, roll 0.
+check "accelctl read follows the player to a 30 degree pitch (-128, 0, 222)" follows_harness -128 0 222
+install -m 0600 /dev/stdin /etc/acceld/mqtt.password <<<"$mqtt_secret"
+mkdir -p "/etc/systemd/system/$mqtt_unit.d"
+printf '[Service]\nLoadCredential=mqtt-password:/etc/acceld/mqtt.password\n' \
+    >"/etc/systemd/system/$mqtt_unit.d/credentials.conf"
+cat >/etc/acceld/mqtt.toml <<MQTT
+# Written by the real-kernel test.
+broker = "mqtt://127.0.0.1:$mqtt_port"
+client_id = "guest"
+rate_hz = 2
+homeassistant = true
+username = "$mqtt_user"
+password_file = "/run/credentials/$mqtt_unit/mqtt-password"
+MQTT
+systemctl daemon-reload
+mqtt_t0=$(date +%s%N)
+check "systemctl enable --now acceld-mqtt" timeout 30 systemctl enable --now "$mqtt_unit"
+note "systemctl enable --now took $((($(date +%s%N) - mqtt_t0) / 1000000)) ms"
+check "acceld-mqtt is enabled and active (running)" \
+    test "$(systemctl is-enabled "$mqtt_unit"),$(systemctl show -P ActiveState,SubState "$mqtt_unit" | paste -sd,)" \
+    = enabled,active,running
+runs_confined() { # a dynamic user, not root, in group acceld (the socket's), no devices
+    local pid
+    pid=$(systemctl show -P MainPID "$mqtt_unit")
+    grep -E '^(Uid|Groups):' "/proc/$pid/status"
+    [ "$(systemctl show -P DynamicUser "$mqtt_unit"),$(systemctl show -P DevicePolicy "$mqtt_unit")" = yes,closed ] &&
+        [ "$(awk '/^Uid:/ { print $2 }' "/proc/$pid/status")" -ne 0 ] &&
+        awk '/^Groups:/' "/proc/$pid/status" | grep -qw "$(getent group acceld | cut -d: -f3)"
+}
+check "the bridge runs as a dynamic user in group acceld, without devices" runs_confined
+retained() { # retained TOPIC: the retained message on the topic, within 10 s
+    mqtt_sub --retained-only -t "$1" -C 1 -W 10
+}
+availability_is() {
+    local out
+    out=$(retained acceld/guest/availability)
+    echo "availability: $out"
+    [ "$out" = "$1" ]
+}
+check "the bridge publishes availability online (retained)" availability_is online
+tilt_published() { # 3 messages at 2 Hz: the pose's pitch and roll, |g| near 1, seq increasing
+    local messages calibrated daemon_seq
+    messages=$(mqtt_sub -t acceld/guest/tilt -C 3 -W 15) || return 1
+    echo "$messages"
+    calibrated=$(timeout 10 accelctl calibration --json | jq .calibrated)
+    daemon_seq=$(timeout 10 accelctl read --json | jq .seq)
+    echo "acceld: calibrated $calibrated, seq $daemon_seq"
+    jq -se --argjson cal "$calibrated" --argjson now "$(date +%s)" --argjson dseq "$daemon_seq" '
+        length == 3 and all(.[];
+            (.pitch - 29.97 | fabs) < 1 and (.roll | fabs) < 1 and (.g | length) == 3 and
+            (.g_norm - 1 | fabs) < 0.05 and .calibrated == $cal and .samples >= 1 and
+            (.time - $now | fabs) < 10 and .seq <= $dseq) and
+        .[0].seq < .[1].seq and .[1].seq < .[2].seq' <<<"$messages" >/dev/null
+}
+check "mosquitto_sub receives the player's tilt on acceld/guest/tilt (pitch 30, roll 0, seq rising)" \
+    tilt_published
+note "tilt: $(head -n1 /tmp/check.out)"
+status_published() {
+    local msg
+    msg=$(retained acceld/guest/status) || return 1
+    echo "$msg"
+    jq -e '.acceld == "connected" and .sensor.state == "streaming" and .counters.broker_connects == 1 and
+        .counters.acceld_connects == 1' <<<"$msg" >/dev/null
+}
+check "its retained status says acceld connected, the sensor streaming" status_published
+discovery_published() {
+    local msg
+    msg=$(retained homeassistant/sensor/guest/pitch/config) || return 1
+    echo "$msg"
+    jq -e '.state_topic == "acceld/guest/tilt" and .availability_topic == "acceld/guest/availability" and
+        .unique_id == "acceld_guest_pitch" and .value_template == "{{ value_json.pitch }}" and
+        (.device.identifiers | index("acceld_guest"))' <<<"$msg" >/dev/null
+}
+check "Home Assistant's discovery config for pitch is retained" discovery_published
+stopped_offline() {
+    timeout 30 systemctl stop "$mqtt_unit" || return 1
+    availability_is offline && [ "$(systemctl show -P Result "$mqtt_unit")" = success ]
+}
+check "systemctl stop acceld-mqtt leaves availability offline (retained), with a clean exit" stopped_offline
+if [ "$failures" -ne "$mqtt_failures_before" ]; then # explain what the bridge's unit did
+    note "acceld-mqtt: $(systemctl show -p ActiveState,SubState,Result,ExecMainCode,ExecMainStatus,NRestarts \
+        "$mqtt_unit" | paste -sd' ')"
+    systemctl status --no-pager -l "$mqtt_unit" 2>&1 | head -n 25 | sed 's/^/#   status: /'
+    journalctl -u "$mqtt_unit" -b --no-pager -o short-monotonic 2>&1 | tail -n 30 | sed 's/^/#   journal: /'
+    systemctl list-jobs --no-pager 2>&1 | head -n 10 | sed 's/^/#   jobs: /'
+    tail -n 10 "$mqtt_dir/mosquitto.log" | sed 's/^/#   mosquitto: /'
+fi
+kill "$mosquitto_pid" 2>/dev/null
+wait "$mosquitto_pid" 2>/dev/null
+rm -r "/etc/systemd/system/$mqtt_unit.d" # the test's own drop-in; purge does not touch an admin's
+note "MQTT bridge checked after $(elapsed) s"
+
 kill "$player_pid" 2>/dev/null
 wait "$player_pid" 2>/dev/null
 note "$(tail -n1 "$player_dir/player.log")"
@@ -425,8 +549,23 @@ fi
 check "dpkg --purge acceld" timeout 120 dpkg --purge acceld
 purged() {
     ! systemctl is-active acceld.socket && [ ! -e "$socket" ] && [ ! -e /var/lib/acceld ] &&
-        [ ! -e /etc/acceld ] && [ ! -e /lib/systemd/system/acceld.service ] && ! command -v acceld
+        [ ! -e /etc/acceld ] && [ ! -e /lib/systemd/system/acceld.service ] && ! command -v acceld &&
+        [ ! -e /lib/systemd/system/acceld-mqtt.service ] && ! command -v acceld-mqtt
 }
 check "purge leaves no unit, socket, state or configuration behind" purged
+bridge_forgotten() { # enabled above: purge removes the enablement and deb-systemd-helper's record of it
+    local path left=0
+    for path in /etc/systemd/system/multi-user.target.wants/acceld-mqtt.service \
+        /etc/systemd/system/acceld-mqtt.service \
+        /var/lib/systemd/deb-systemd-helper-enabled/acceld-mqtt.service.dsh-also \
+        /var/lib/systemd/deb-systemd-helper-masked/acceld-mqtt.service; do
+        if [ -e "$path" ] || [ -L "$path" ]; then
+            echo "left behind: $(stat -c %N "$path")"
+            left=1
+        fi
+    done
+    [ $left -eq 0 ]
+}
+check "purge leaves acceld-mqtt neither enabled nor masked" bridge_forgotten
 
 note "guest test finished after $(elapsed) s"

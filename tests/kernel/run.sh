@@ -82,7 +82,7 @@ mirror=$(sed -n 's/^URIs: *\([^ ]*\).*/\1/p' /etc/apt/sources.list.d/debian.sour
 [ -n "$mirror" ] || die "no Debian mirror in the apt sources"
 deb_depends=$(dpkg-deb -f "$deb" Depends Recommends | tr ',|' '\n\n' | sed -e 's/(.*)//' -e 's/^[A-Za-z-]*: *//' \
   | awk 'NF { print $1 }' | sort -u | paste -sd, -)
-include="systemd,systemd-sysv,udev,kmod,i2c-tools,gpiod,procps,socat,jq,${deb_depends}"
+include="systemd,systemd-sysv,udev,kmod,i2c-tools,gpiod,procps,socat,jq,mosquitto,mosquitto-clients,${deb_depends}"
 # On tmpfs: dpkg syncs every file it unpacks, which costs minutes on a disk.
 mkdir -p rootfs
 $sudo mount -t tmpfs -o size=3G,mode=0755 acceld-test-rootfs rootfs
@@ -135,6 +135,8 @@ ln -sf /dev/null rootfs/etc/systemd/system/serial-getty@ttyS0.service
 ln -sf /dev/null rootfs/etc/systemd/system/getty@tty1.service
 ln -sf /dev/null rootfs/etc/systemd/system/apt-daily.timer
 ln -sf /dev/null rootfs/etc/systemd/system/apt-daily-upgrade.timer
+# The package's own broker: the test starts one of its own for the bridge.
+ln -sf /dev/null rootfs/etc/systemd/system/mosquitto.service
 mkdir -p rootfs/opt/acceld-test
 cp "$deb" rootfs/opt/acceld-test/acceld.deb
 cp "$here/guest-test.sh" sensor_player rootfs/opt/acceld-test/
