@@ -8,14 +8,14 @@
 #include <benchmark/benchmark.h>
 
 #include "common/clock.h"
-#include "driver/ring_buffer.h"
+#include "common/ring_buffer.h"
 #include "driver/sample.h"
 #include "driver/sampler.h"
 #include "sim/simulated_adxl345.h"
 
 namespace {
 
-using acceld::driver::RingBuffer;
+using acceld::RingBuffer;
 using acceld::driver::Sample;
 
 void BM_RingBufferPush(benchmark::State& state)

@@ -15,14 +15,14 @@
 #include <string>
 
 #include "common/clock.h"
+#include "common/ring_buffer.h"
 #include "common/status.h"
+#include "common/unique_fd.h"
 #include "driver/adxl345.h"
 #include "driver/i2c_bus.h"
 #include "driver/interrupt_source.h"
 #include "driver/rate_plan.h"
-#include "driver/ring_buffer.h"
 #include "driver/sample.h"
-#include "driver/unique_fd.h"
 
 namespace acceld::driver {
 

@@ -7,8 +7,8 @@
 #include <string>
 
 #include "common/status.h"
+#include "common/unique_fd.h"
 #include "driver/interrupt_source.h"
-#include "driver/unique_fd.h"
 
 namespace acceld::driver {
 

@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sys/types.h>
 
-#include "driver/unique_fd.h"
+#include "common/unique_fd.h"
 
 namespace acceld::test {
 
@@ -62,7 +62,7 @@ public:
     bool closed_by_peer(int timeout_ms = 2000);
 
 private:
-    driver::UniqueFd fd_;
+    UniqueFd fd_;
     std::string buffer_;
     nlohmann::json version_;
 };

@@ -6,7 +6,7 @@
 
 #include <unistd.h>
 
-namespace acceld::driver {
+namespace acceld {
 
 class UniqueFd {
 public:
@@ -42,4 +42,4 @@ private:
     int fd_ = -1;
 };
 
-} // namespace acceld::driver
+} // namespace acceld

@@ -12,7 +12,7 @@
 #include <memory>
 #include <type_traits>
 
-namespace acceld::driver {
+namespace acceld {
 
 template <typename T>
 requires std::is_trivially_copyable_v<T>
@@ -98,4 +98,4 @@ private:
     alignas(64) std::atomic<uint64_t> head_ { 0 };
 };
 
-} // namespace acceld::driver
+} // namespace acceld
