@@ -597,4 +597,21 @@ Result<CalibrationResult> calibrate(const Recording& recording, const Calibratio
     return fit(data.value(), options);
 }
 
+CoefficientsFile to_coefficients_file(const CalibrationResult& fit, const SensorIdentity& sensor,
+    int64_t created_unix_s, size_t poses_if_unknown)
+{
+    CoefficientsFile file;
+    file.sensor = sensor;
+    if (file.sensor.devid < 0)
+        file.sensor.devid = kAdxl345Devid;
+    file.created = iso8601_utc(created_unix_s);
+    file.method = std::string(method_name(fit.method));
+    file.residual_g = fit.rms;
+    file.samples = fit.static_samples;
+    file.poses = fit.poses > 0 ? fit.poses : poses_if_unknown;
+    file.units = std::string(units_name(fit.units == Units::unknown ? Units::counts : fit.units));
+    file.coefficients = fit.coefficients;
+    return file;
+}
+
 } // namespace acceld::calib

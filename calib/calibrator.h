@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "calib/coefficients_file.h"
 #include "calib/model.h"
 #include "calib/pso.h"
 #include "calib/recording.h"
@@ -131,5 +132,12 @@ struct MagnitudeStats {
     double mean = 0, std = 0, rms_error = 0;
 };
 MagnitudeStats magnitude_stats(const FitPoints& points, const Coefficients& c);
+
+// The coefficient file for a fit of counts made on `sensor` (a DEVID the daemon never read is written as
+// the ADXL345's), created at `created_unix_s`. The daemon's calibration controller and `accelctl fit
+// --output` both write their files through this. `poses_if_unknown` stands in for a fit that found no
+// distinct poses (a session knows how many it captured).
+CoefficientsFile to_coefficients_file(const CalibrationResult& fit, const SensorIdentity& sensor,
+    int64_t created_unix_s, size_t poses_if_unknown = 0);
 
 } // namespace acceld::calib

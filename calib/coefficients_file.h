@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "calib/model.h"
+#include "calib/reading.h"
 #include "common/regular_file.h"
 #include "common/status.h"
 
@@ -24,18 +25,8 @@ inline constexpr double kMaxBiasG = 256.0; // |b| in g at the nominal scale
 inline constexpr double kMinLsbPerG = 0.01;
 inline constexpr double kMaxLsbPerG = 1e6;
 
-// Which sensor the coefficients belong to, so that a file is never applied to another part or range.
-struct SensorIdentity {
-    std::string bus = "/dev/i2c-1";
-    int address = 0x53;
-    int devid = 0xE5;
-    int range_g = 2;
-    bool full_resolution = true;
-    double lsb_per_g = 256;
-};
-
 struct CoefficientsFile {
-    SensorIdentity sensor;
+    SensorIdentity sensor; // the sensor the coefficients belong to (calib/reading.h)
     std::string created; // ISO-8601 UTC, "2026-12-14T01:44:03Z"
     std::string method; // "auto", "pso", ...
     double residual_g = 0; // RMS of |g| - 1 over the static samples of the fit

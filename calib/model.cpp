@@ -168,10 +168,4 @@ Bounds search_bounds(Gauge gauge, const InitialEstimate& estimate)
     return bounds;
 }
 
-Tilt tilt_of(const Vec3& g)
-{
-    constexpr double kDeg = 180.0 / std::numbers::pi;
-    return { std::atan2(-g.x(), std::hypot(g.y(), g.z())) * kDeg, std::atan2(g.y(), g.z()) * kDeg };
-}
-
 } // namespace acceld::calib

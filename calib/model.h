@@ -71,11 +71,4 @@ struct Bounds {
 };
 Bounds search_bounds(Gauge gauge, const InitialEstimate& estimate);
 
-// Pitch theta = atan2(-x, sqrt(y^2 + z^2)) and roll phi = atan2(y, z), in degrees (the paper's angles).
-struct Tilt {
-    double pitch_deg = 0;
-    double roll_deg = 0;
-};
-Tilt tilt_of(const Vec3& g);
-
 } // namespace acceld::calib

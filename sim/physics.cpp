@@ -8,6 +8,8 @@
 #include <numbers>
 #include <random>
 
+#include "calib/reading.h"
+
 namespace acceld::sim {
 namespace {
 
@@ -61,12 +63,12 @@ Eigen::Vector3d pose_attitude(double pitch_deg, double roll_deg)
 
 double pitch_deg_of(const Eigen::Vector3d& f)
 {
-    return std::atan2(-f.x(), std::hypot(f.y(), f.z())) / kDegToRad;
+    return calib::tilt_of(f).pitch_deg;
 }
 
 double roll_deg_of(const Eigen::Vector3d& f)
 {
-    return std::atan2(f.y(), f.z()) / kDegToRad;
+    return calib::tilt_of(f).roll_deg;
 }
 
 std::vector<Eigen::Vector3d> calibration_poses(int n)

@@ -40,7 +40,7 @@ public:
 // pitch = atan2(-x, sqrt(y^2 + z^2)), roll = atan2(y, z); f = (-sin p, cos p sin r, cos p cos r).
 Eigen::Vector3d pose_attitude(double pitch_deg, double roll_deg);
 
-// Pitch and roll (degrees) of a specific force, by the same convention.
+// Pitch and roll (degrees) of a specific force: calib::tilt_of, the one tilt formula.
 double pitch_deg_of(const Eigen::Vector3d& f);
 double roll_deg_of(const Eigen::Vector3d& f);
 

@@ -1,0 +1,47 @@
+// The reading: raw counts from the sensor to calibrated g in the device frame, and the tilt of that
+// vector. The daemon, the simulator and the tests all go through these functions, so there is one tilt
+// formula and one definition of the sensor a calibration belongs to.
+#pragma once
+
+#include <array>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "calib/model.h"
+
+namespace acceld::calib {
+
+// The ADXL345's DEVID register value: the part a calibration is made on when the daemon never read it.
+inline constexpr int kAdxl345Devid = 0xE5;
+
+// Which sensor made the counts, so that a coefficient file is never applied to another part or range.
+struct SensorIdentity {
+    std::string bus = "/dev/i2c-1";
+    int address = 0x53;
+    int devid = kAdxl345Devid; // -1 while the daemon has not read it (never probed successfully)
+    int range_g = 2;
+    bool full_resolution = true;
+    double lsb_per_g = 256;
+};
+
+// Pitch theta = atan2(-x, sqrt(y^2 + z^2)) and roll phi = atan2(y, z), in degrees (the paper's angles).
+struct Tilt {
+    double pitch_deg = 0;
+    double roll_deg = 0;
+};
+Tilt tilt_of(const Vec3& g);
+
+// One sample in g, device frame.
+struct CalibratedReading {
+    Vec3 g = Vec3::Zero();
+    Tilt tilt;
+    bool calibrated = false; // false: the nominal scale 1/lsb_per_g, no bias
+};
+
+// Calibrates in the sensor frame (g = K (h - b), or h / lsb_per_g without coefficients), then rotates
+// into the device frame with `mount` (iio's mount matrix) and takes the tilt there.
+CalibratedReading read_counts(const std::array<double, 3>& counts, const Coefficients* coefficients,
+    double lsb_per_g, const Eigen::Matrix3d& mount);
+
+} // namespace acceld::calib
