@@ -37,7 +37,7 @@ find_package(CLI11 2 REQUIRED)
 find_package(Threads REQUIRED)
 
 # One library target per folder; the repository root is the include root ("driver/adxl345.h").
-foreach(component common driver sim calib daemon mqtt)
+foreach(component common driver sim calib protocol daemon mqtt cli)
   add_subdirectory(${component})
 endforeach()
 

@@ -4,13 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <Eigen/Geometry>
 
 namespace acceld::daemon {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 std::string axis_name(int axis, double sign)
 {
@@ -45,7 +44,7 @@ std::string words_for(const Eigen::Vector3d& d)
 double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b)
 {
     const double c = a.normalized().dot(b.normalized());
-    return std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / kPi;
+    return std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / std::numbers::pi;
 }
 
 const std::vector<PoseTarget>& standard_pose_targets()

@@ -14,6 +14,7 @@
 
 #include "common/regular_file.h"
 #include "daemon/log.h"
+#include "protocol/replies.h"
 
 namespace acceld::daemon {
 namespace {
@@ -27,7 +28,7 @@ std::string hex(int v)
 
 } // namespace
 
-std::string identity_mismatch(const calib::SensorIdentity& file, const SensorIdentity& sensor)
+std::string identity_mismatch(const calib::SensorIdentity& file, const calib::SensorIdentity& sensor)
 {
     if (file.bus != sensor.bus)
         return "it was made on bus " + file.bus + ", this sensor is on " + sensor.bus;
@@ -52,19 +53,7 @@ CalibrationStore::CalibrationStore(std::string state_dir)
 {
 }
 
-calib::SensorIdentity CalibrationStore::to_calib_identity(const SensorIdentity& s)
-{
-    calib::SensorIdentity id;
-    id.bus = s.bus;
-    id.address = s.address;
-    id.devid = s.devid >= 0 ? s.devid : 0xE5;
-    id.range_g = s.range_g;
-    id.full_resolution = s.full_resolution;
-    id.lsb_per_g = s.lsb_per_g;
-    return id;
-}
-
-std::string CalibrationStore::load(const SensorIdentity& sensor)
+std::string CalibrationStore::load(const calib::SensorIdentity& sensor)
 {
     // Loads happen at start and on SIGHUP, never during a save: what a killed save left is garbage.
     if (const int removed = calib::remove_interrupted_saves(path_); removed > 0)
@@ -142,7 +131,7 @@ bool CalibrationStore::set_aside(std::string& aside) const
     return false;
 }
 
-bool CalibrationStore::recheck(const SensorIdentity& sensor)
+bool CalibrationStore::recheck(const calib::SensorIdentity& sensor)
 {
     if (!active_)
         return true;
@@ -190,34 +179,14 @@ Status CalibrationStore::sync_directory() const
     return {};
 }
 
-nlohmann::json CalibrationStore::file_json(const calib::CoefficientsFile& f)
-{
-    const auto& K = f.coefficients.K;
-    const auto& b = f.coefficients.b;
-    return {
-        { "method", f.method },
-        { "created", f.created },
-        { "residual_g", f.residual_g },
-        { "samples", f.samples },
-        { "poses", f.poses },
-        { "units", f.units },
-        { "matrix",
-            { { K(0, 0), K(0, 1), K(0, 2) }, { K(1, 0), K(1, 1), K(1, 2) }, { K(2, 0), K(2, 1), K(2, 2) } } },
-        { "bias", { b.x(), b.y(), b.z() } },
-        { "sensor",
-            { { "bus", f.sensor.bus }, { "address", hex(f.sensor.address) }, { "devid", hex(f.sensor.devid) },
-                { "range_g", f.sensor.range_g }, { "full_resolution", f.sensor.full_resolution },
-                { "lsb_per_g", f.sensor.lsb_per_g } } },
-    };
-}
-
 nlohmann::json CalibrationStore::to_json() const
 {
-    nlohmann::json j = { { "class", "CALIBRATION" }, { "calibrated", active_.has_value() }, { "path", path_ },
-        { "report", load_report_ } };
-    if (active_)
-        j.update(file_json(*active_));
-    return j;
+    protocol::CalibrationReply reply;
+    reply.calibrated = active_.has_value();
+    reply.path = path_;
+    reply.file = active();
+    reply.report = load_report_;
+    return protocol::calibration_object(reply);
 }
 
 } // namespace acceld::daemon

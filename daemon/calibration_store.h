@@ -9,8 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include "calib/coefficients_file.h"
+#include "calib/reading.h"
 #include "common/status.h"
-#include "daemon/sensor_runtime.h"
 
 namespace acceld::daemon {
 
@@ -25,11 +25,11 @@ public:
     // Only a file that was read and is not a coefficient file is corrupt (set aside under a new name,
     // "calibration.json.corrupt-<UTC time>[-n]"); one that could not be read (EMFILE, EACCES, a FIFO in
     // its place) stays where it is, and the calibration in force stays in force.
-    std::string load(const SensorIdentity& sensor);
+    std::string load(const calib::SensorIdentity& sensor);
 
     // Checks the applied calibration again now that the sensor's DEVID is known; false if it was
     // withdrawn.
-    bool recheck(const SensorIdentity& sensor);
+    bool recheck(const calib::SensorIdentity& sensor);
 
     const calib::CoefficientsFile* active() const { return active_ ? &*active_ : nullptr; }
 
@@ -38,12 +38,10 @@ public:
     // Removes the file, then runs uncalibrated; when the file cannot be removed, nothing changes.
     Status reset();
 
-    // The CALIBRATION object: coefficients in force with their provenance, or "calibrated": false.
+    // The CALIBRATION object (protocol::calibration_object): coefficients in force with their
+    // provenance, or "calibrated": false.
     nlohmann::json to_json() const;
     const std::string& load_report() const { return load_report_; }
-
-    static calib::SensorIdentity to_calib_identity(const SensorIdentity& sensor);
-    static nlohmann::json file_json(const calib::CoefficientsFile& file);
 
 private:
     bool set_aside(std::string& aside) const; // false: `aside` says why
@@ -56,6 +54,6 @@ private:
 };
 
 // Why `file` does not belong to `sensor`, or an empty string when it does.
-std::string identity_mismatch(const calib::SensorIdentity& file, const SensorIdentity& sensor);
+std::string identity_mismatch(const calib::SensorIdentity& file, const calib::SensorIdentity& sensor);
 
 } // namespace acceld::daemon

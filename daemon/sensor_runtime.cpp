@@ -12,11 +12,11 @@
 #include <sched.h>
 
 #include "calib/recording.h"
+#include "common/unique_fd.h"
 #include "daemon/log.h"
 #include "driver/gpio_interrupt.h"
 #include "driver/i2c_dev_bus.h"
 #include "driver/sampler.h"
-#include "driver/unique_fd.h"
 #include "sim/physics.h"
 #include "sim/simulated_adxl345.h"
 
@@ -66,7 +66,7 @@ struct SensorRuntime::Impl {
     Config config;
     RunMode mode;
     MonotonicClock clock;
-    std::unique_ptr<driver::RingBuffer<driver::Sample>> ring;
+    std::unique_ptr<RingBuffer<driver::Sample>> ring;
     std::unique_ptr<driver::I2cBus> bus;
     sim::SimulatedAdxl345* simulated = nullptr; // owned by `bus` when simulating
     std::unique_ptr<driver::InterruptSource> own_irq;
@@ -91,7 +91,7 @@ Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& confi
     auto impl = std::make_unique<Impl>();
     impl->config = config;
     impl->mode = mode;
-    impl->ring = std::make_unique<driver::RingBuffer<driver::Sample>>(config.sensor.ring_capacity);
+    impl->ring = std::make_unique<RingBuffer<driver::Sample>>(config.sensor.ring_capacity);
 
     driver::SamplerConfig sc;
     sc.address = config.sensor.address;
@@ -220,15 +220,15 @@ bool SensorRuntime::service()
     return true;
 }
 
-const driver::RingBuffer<driver::Sample>& SensorRuntime::ring() const
+const RingBuffer<driver::Sample>& SensorRuntime::ring() const
 {
     return *impl_->ring;
 }
 
-SensorIdentity SensorRuntime::identity() const
+calib::SensorIdentity SensorRuntime::identity() const
 {
     const driver::SamplerStatus st = impl_->sampler->status();
-    SensorIdentity id;
+    calib::SensorIdentity id;
     id.bus = impl_->bus->name();
     id.address = impl_->config.sensor.address;
     id.devid = st.devid ? *st.devid : -1;

@@ -13,11 +13,12 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "calib/reading.h"
 #include "common/clock.h"
+#include "common/ring_buffer.h"
 #include "common/status.h"
 #include "daemon/config.h"
 #include "driver/rate_plan.h"
-#include "driver/ring_buffer.h"
 #include "driver/sample.h"
 
 namespace acceld::daemon {
@@ -29,16 +30,6 @@ inline constexpr double kRealtimeBelowSlackS = 0.1;
 struct RunMode {
     std::string simulate; // scenario name; empty: the real device
     std::string replay; // recording of raw counts to play through the simulated device
-};
-
-// Who made the samples: calibrations are tied to it.
-struct SensorIdentity {
-    std::string bus;
-    int address = 0;
-    int devid = -1; // -1 while unknown (never probed successfully)
-    int range_g = 2;
-    bool full_resolution = true;
-    double lsb_per_g = 256;
 };
 
 class SensorRuntime {
@@ -63,11 +54,12 @@ public:
     // One round of the sampler without blocking; true when it put new samples in the ring.
     bool service();
 
-    const driver::RingBuffer<driver::Sample>& ring() const;
+    const RingBuffer<driver::Sample>& ring() const;
 
     // The sampler's state and counters, and the configuration in force.
     nlohmann::json status_json() const;
-    SensorIdentity identity() const;
+    // Who makes the samples (calibrations are tied to it); devid -1 until the part was read.
+    calib::SensorIdentity identity() const;
     std::string state() const; // the sampler's state name ("streaming", "absent", ...)
     bool absent() const;
     bool data_stuck() const; // samples flow but repeat one value (driver::SamplerStatus::data_stuck)

@@ -11,16 +11,13 @@
 #include <csignal>
 #include <cstring>
 #include <ctime>
-#include <mutex>
 #include <optional>
-#include <thread>
 #include <unordered_map>
 #include <vector>
 
 #include <fcntl.h>
 #include <grp.h>
 #include <sys/epoll.h>
-#include <sys/eventfd.h>
 #include <sys/signalfd.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -29,20 +26,27 @@
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
 
-#include "calib/calibrator.h"
-#include "daemon/calibration_session.h"
+#include "calib/reading.h"
+#include "common/unique_fd.h"
+#include "daemon/calibration_controller.h"
 #include "daemon/log.h"
-#include "daemon/protocol.h"
-#include "driver/adxl345.h"
-#include "driver/unique_fd.h"
+#include "protocol/protocol.h"
+#include "protocol/replies.h"
 
 namespace acceld::daemon {
 namespace {
 
-using driver::UniqueFd;
 using json = nlohmann::json;
-
-constexpr double kPi = 3.14159265358979323846;
+using protocol::append_sample_open;
+using protocol::close_sample;
+using protocol::error_line;
+using protocol::parse_request;
+using protocol::ErrorCode;
+using protocol::Reading;
+using protocol::Request;
+using protocol::RequestError;
+using protocol::to_line;
+using protocol::version_object;
 // How long a fan-out to the watchers runs before the sensor is checked between two of them: a fifth of
 // the FIFO's room beyond the watermark at 3200 Hz (16 samples, 5 ms).
 constexpr int64_t kFanoutSliceNs = 1'000'000;
@@ -117,14 +121,9 @@ struct Client {
     size_t pending() const { return out.size() - out_off; }
 };
 
-// What the fit worker hands back.
-struct FitOutcome {
-    std::optional<Result<calib::CalibrationResult>> result;
-};
-
 } // namespace
 
-struct Server::Impl {
+struct Server::Impl final : CalibrationClients {
     const Config& config;
     SensorRuntime& sensor;
     CalibrationStore& store;
@@ -135,7 +134,6 @@ struct Server::Impl {
     UniqueFd signal_fd;
     UniqueFd status_timer;
     UniqueFd watchdog_timer;
-    UniqueFd fit_event;
     uint64_t watchdog_usec = 0;
     std::optional<gid_t> admin_gid;
 
@@ -159,17 +157,7 @@ struct Server::Impl {
     uint64_t bad_requests = 0;
     uint64_t requests = 0;
 
-    // The calibration session and its fit.
-    std::unique_ptr<CalibrationSession> session;
-    uint64_t session_owner = 0;
-    bool session_dry_run = false;
-    std::string session_method;
-    int session_generation_moved = -1;
-    bool session_fitting = false;
-    bool session_cancelled = false;
-    std::thread fit_thread;
-    std::mutex fit_mutex;
-    FitOutcome fit_outcome;
+    CalibrationController calibration; // the session, its fit and the hand-over to the store
     std::string last_status_line;
     bool stopping = false;
     bool watchdog_owed = false; // the last watchdog tick found the daemon unhealthy
@@ -178,13 +166,12 @@ struct Server::Impl {
         : config(c)
         , sensor(s)
         , store(st)
+        , calibration(c, s, st, *this)
     {
     }
 
-    ~Impl()
+    ~Impl() override
     {
-        if (fit_thread.joinable())
-            fit_thread.join();
         if (!bound_path.empty())
             ::unlink(bound_path.c_str());
     }
@@ -267,8 +254,7 @@ struct Server::Impl {
         if (!signal_fd.valid())
             return Error::from_errno(errno, "signalfd");
         status_timer = make_timer(kNsPerSecond);
-        fit_event.reset(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
-        if (!status_timer.valid() || !fit_event.valid())
+        if (!status_timer.valid() || !calibration.valid())
             return Error::from_errno(errno, "timerfd/eventfd");
         if (sd_watchdog_enabled(0, &watchdog_usec) > 0 && watchdog_usec > 0) {
             watchdog_timer = make_timer(static_cast<int64_t>(watchdog_usec) * 1000 / 2);
@@ -282,7 +268,7 @@ struct Server::Impl {
                 log::warning("socket.admin_group: no group named \"" + config.socket.admin_group
                     + "\"; only root may calibrate");
         }
-        for (int fd : { listen_fd.get(), signal_fd.get(), status_timer.get(), fit_event.get(),
+        for (int fd : { listen_fd.get(), signal_fd.get(), status_timer.get(), calibration.fd(),
                  sensor.fd(), watchdog_timer.get() }) {
             if (fd >= 0)
                 add_fd(fd, EPOLLIN);
@@ -354,9 +340,8 @@ struct Server::Impl {
         } else if (fd == watchdog_timer.get()) {
             drain(fd);
             on_watchdog();
-        } else if (fd == fit_event.get()) {
-            drain(fd);
-            on_fit_done();
+        } else if (fd == calibration.fd()) {
+            calibration.on_fit_done();
         } else {
             auto it = clients.find(fd);
             if (it == clients.end())
@@ -374,7 +359,7 @@ struct Server::Impl {
         signalfd_siginfo si {};
         while (::read(signal_fd.get(), &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
             if (si.ssi_signo == SIGHUP) {
-                if (session) {
+                if (calibration.running()) {
                     log::notice("SIGHUP: calibration running, not reloading the calibration file");
                     continue;
                 }
@@ -471,10 +456,7 @@ struct Server::Impl {
             --watchers;
         c.watching = false;
         ::epoll_ctl(epoll.get(), EPOLL_CTL_DEL, c.fd.get(), nullptr);
-        if (session && session_owner == c.id) {
-            log::notice("calibration cancelled: its client went away");
-            cancel_session();
-        }
+        calibration.client_gone(c.id);
     }
 
     void reap()
@@ -630,16 +612,14 @@ struct Server::Impl {
             c.raw = r.raw;
             c.rate_hz = r.rate_hz;
             c.next_due_ns = 0;
-            send_control(c,
-                to_line({ { "class", "WATCH" }, { "enable", true }, { "rate_hz", r.rate_hz },
-                    { "raw", r.raw } }));
+            send_control(c, to_line(protocol::watch_object(r.rate_hz, r.raw)));
             sensor.start_replay();
             return;
         case Request::Cmd::kUnwatch:
             if (c.watching)
                 --watchers;
             c.watching = false;
-            send_control(c, to_line({ { "class", "WATCH" }, { "enable", false } }));
+            send_control(c, to_line(protocol::unwatch_object()));
             return;
         case Request::Cmd::kStatus:
             return send_control(c, to_line(status_json()));
@@ -650,7 +630,7 @@ struct Server::Impl {
         case Request::Cmd::kCalibrationReset:
             if (!c.admin)
                 return deny(c, "calibration_reset");
-            if (session)
+            if (calibration.running())
                 return send_control(c, error_line(ErrorCode::kBusy, "calibration already running"));
             if (auto s = store.reset(); !s) {
                 log::error(s.error().message());
@@ -662,31 +642,19 @@ struct Server::Impl {
         case Request::Cmd::kCalibrate:
             if (!c.admin)
                 return deny(c, "calibrate");
-            return start_session(c, r);
+            return start_calibration(c, r);
         case Request::Cmd::kCalibrateCancel:
             if (!c.admin)
                 return deny(c, "calibrate_cancel");
-            if (!session || session_cancelled)
+            if (!calibration.cancel(c.id))
                 return send_control(c, error_line(ErrorCode::kUnavailable, "no calibration running"));
-            if (session_owner != c.id) {
-                if (Client* owner = client_by_id(session_owner)) {
-                    send_control(
-                        *owner, progress_line("cancelled", "Calibration cancelled by another client."));
-                    flush(*owner);
-                }
-            }
-            send_control(c,
-                progress_line("cancelled", "Calibration cancelled; the calibration in force is unchanged."));
-            log::notice("calibration cancelled by client " + std::to_string(c.id));
-            cancel_session();
             return;
         case Request::Cmd::kSimulateFault:
             if (!c.admin)
                 return deny(c, "simulate_fault");
             if (auto s = sensor.inject_fault(r.fault, r.count); !s)
                 return send_control(c, error_line(ErrorCode::kUnavailable, s.error().message()));
-            return send_control(
-                c, to_line({ { "class", "FAULT" }, { "fault", r.fault }, { "count", r.count } }));
+            return send_control(c, to_line(protocol::fault_object(r.fault, r.count)));
         }
     }
 
@@ -722,15 +690,13 @@ struct Server::Impl {
         r.raw = s.counts;
         r.averaged = s.averaged;
         r.flags = s.flags;
-        const Eigen::Vector3d h(s.counts[0], s.counts[1], s.counts[2]);
         const calib::CoefficientsFile* cal = calibrated ? store.active() : nullptr;
-        // Calibrate in the sensor frame, then rotate into the device frame.
-        const Eigen::Vector3d sensor_g
-            = cal ? Eigen::Vector3d(cal->coefficients.apply(h)) : Eigen::Vector3d(h / lsb_per_g);
-        r.g = config.sensor.mount * sensor_g;
-        r.calibrated = cal != nullptr;
-        r.pitch_deg = std::atan2(-r.g.x(), std::hypot(r.g.y(), r.g.z())) * 180.0 / kPi;
-        r.roll_deg = std::atan2(r.g.y(), r.g.z()) * 180.0 / kPi;
+        const calib::CalibratedReading g
+            = calib::read_counts(s.counts, cal ? &cal->coefficients : nullptr, lsb_per_g, config.sensor.mount);
+        r.g = g.g;
+        r.calibrated = g.calibrated;
+        r.pitch_deg = g.tilt.pitch_deg;
+        r.roll_deg = g.tilt.roll_deg;
         return r;
     }
 
@@ -747,7 +713,7 @@ struct Server::Impl {
         bool any = false;
         for (; cursor < head; ++cursor) {
             driver::Sample s;
-            if (ring.read(cursor, s) != driver::RingBuffer<driver::Sample>::ReadResult::kOk) {
+            if (ring.read(cursor, s) != RingBuffer<driver::Sample>::ReadResult::kOk) {
                 ++samples_missed;
                 continue;
             }
@@ -775,8 +741,7 @@ struct Server::Impl {
     {
         last_sample = s;
         ++samples_published;
-        if (session && !session_fitting && !session_cancelled)
-            feed_session(s);
+        calibration.on_sample(s);
         if (watchers == 0)
             return;
         sample_line.clear();
@@ -809,259 +774,64 @@ struct Server::Impl {
         }
     }
 
-    // ----- calibration session ----------------------------------------------------------------
+    // ----- calibration (the controller's; the loop gives it clients and samples) ---------------
 
-    json progress_json(const SessionProgress& p) const
+    void start_calibration(Client& c, const Request& r)
     {
-        return { { "class", "PROGRESS" }, { "state", p.state }, { "pose", p.pose }, { "poses", p.poses },
-            { "fraction", std::round(p.fraction * 1000) / 1000 }, { "instruction", p.instruction },
-            { "message", p.message } };
-    }
-
-    std::string progress_line(const std::string& state, const std::string& message, int poses_done = -1) const
-    {
-        SessionProgress p;
-        p.state = state;
-        p.message = message;
-        if (poses_done >= 0) {
-            p.pose = poses_done;
-            p.poses = poses_done;
-        } else if (session) {
-            p.pose = static_cast<int>(session->poses().size());
-            p.poses = session->options().free ? 0 : session->options().poses;
-        }
-        p.fraction = state == "done" || state == "fitting" ? 1.0 : 0.0;
-        return to_line(progress_json(p));
-    }
-
-    void start_session(Client& c, const Request& r)
-    {
-        if (session)
-            return send_control(c, error_line(ErrorCode::kBusy, "calibration already running"));
-        if (!method_known(r.method.empty() ? config.calibration.method : r.method)) {
-            ++bad_requests;
-            return send_control(c,
-                error_line(ErrorCode::kBadRequest,
-                    "unknown method \"" + r.method + "\" (auto, pso, pso12, six-position)"));
-        }
         // Samples flow, or the sampler is still starting (a calibration asked for right after start).
         const int64_t now = monotonic_ns();
         const bool fresh = last_sample && now - last_sample->mono_ns <= 2 * kNsPerSecond;
         const bool starting = !last_sample && !sensor.absent() && now - start_mono_ns < 10 * kNsPerSecond;
-        if (!fresh && !starting) {
-            return send_control(c,
-                error_line(ErrorCode::kUnavailable,
-                    "cannot calibrate: no samples (the sensor is " + sensor.state() + ")"));
-        }
-        SessionOptions o;
-        const auto& cc = config.calibration;
-        o.poses = r.poses > 0 ? r.poses : cc.poses;
-        o.free = r.free;
-        o.duration_s = r.duration_s > 0 ? r.duration_s : cc.free_duration_s;
-        o.capture_s = cc.capture_s;
-        o.still_window_s = cc.still_window_s;
-        o.still_threshold_g = cc.still_threshold_g;
-        o.min_separation_deg = cc.min_separation_deg;
-        o.pose_tolerance_deg = cc.pose_tolerance_deg;
-        o.lsb_per_g = lsb_per_g;
-        session = std::make_unique<CalibrationSession>(o);
-        session_owner = c.id;
-        session_dry_run = r.dry_run;
-        session_method = r.method.empty() ? cc.method : r.method;
-        session_generation_moved = -1;
-        session_fitting = false;
-        session_cancelled = false;
-        log::notice("calibration started by client " + std::to_string(c.id) + " ("
-            + (o.free ? "free" : "guided") + ", method " + session_method + (r.dry_run ? ", dry run" : "")
-            + ")");
-        send_control(c, to_line(progress_json(session->start(last_sample ? last_sample->mono_ns : now))));
-        move_simulated_device();
+        const auto outcome = calibration.start(c.id, r, fresh || starting, last_sample ? last_sample->mono_ns : now);
+        if (outcome == CalibrationController::StartOutcome::kBadRequest)
+            ++bad_requests;
     }
 
-    static bool method_known(const std::string& name) { return calib::parse_method(name).has_value(); }
-
-    // With the simulated sensor, the session turns the device to each pose it asks for.
-    void move_simulated_device()
+    void send(uint64_t client, const std::string& line) override
     {
-        if (!session || !sensor.simulated() || session->request_generation() == session_generation_moved)
-            return;
-        session_generation_moved = session->request_generation();
-        const auto dir = session->requested_direction();
-        if (!dir)
-            return;
-        const double move_s = config.simulation.move_s;
-        sensor.move_to(*dir, move_s);
-        session->hold_off_until(monotonic_ns() + static_cast<int64_t>((move_s + 0.05) * 1e9));
+        if (Client* c = client_by_id(client))
+            send_control(*c, line);
     }
 
-    void feed_session(const driver::Sample& s)
+    void flush(uint64_t client) override
     {
-        std::vector<SessionProgress> updates;
-        const bool done = session->feed(s, updates);
-        if (Client* owner = client_by_id(session_owner)) {
-            for (const auto& p : updates)
-                send_control(*owner, to_line(progress_json(p)));
-        }
-        if (done)
-            start_fit();
-        else
-            move_simulated_device();
+        if (Client* c = client_by_id(client))
+            flush(*c);
     }
 
-    void start_fit()
-    {
-        session_fitting = true;
-        if (Client* owner = client_by_id(session_owner))
-            send_control(
-                *owner, progress_line("fitting", "Fitting the calibration (" + session_method + ")."));
-        // The worker gets a copy of everything it needs; the loop goes on serving.
-        calib::Recording rec = session_recording(session->poses(), config.sensor.rate_hz);
-        const SensorIdentity id = sensor.identity();
-        const calib::CalibrationOptions opts = session_fit_options(*calib::parse_method(session_method),
-            config.calibration.seed, config.calibration.capture_s, lsb_per_g,
-            driver::full_scale_counts(id.range_g, id.full_resolution), session->poses().size());
-        fit_thread = std::thread([this, rec = std::move(rec), opts]() {
-            auto result = calib::calibrate(rec, opts);
-            {
-                std::lock_guard lock(fit_mutex);
-                fit_outcome.result.emplace(std::move(result));
-            }
-            const uint64_t one = 1;
-            const ssize_t n = ::write(fit_event.get(), &one, sizeof one);
-            (void)n;
-        });
-    }
-
-    void on_fit_done()
-    {
-        if (fit_thread.joinable())
-            fit_thread.join();
-        std::optional<Result<calib::CalibrationResult>> result;
-        {
-            std::lock_guard lock(fit_mutex);
-            result = std::move(fit_outcome.result);
-            fit_outcome.result.reset();
-        }
-        if (!result)
-            return;
-        const bool cancelled = session_cancelled;
-        Client* owner = client_by_id(session_owner);
-        const size_t poses = session ? session->poses().size() : 0;
-        session.reset();
-        session_fitting = false;
-        session_cancelled = false;
-        if (cancelled)
-            return;
-        if (!result->ok()) {
-            const std::string why = "calibration failed: " + result->error().message();
-            log::warning(why);
-            if (owner) {
-                send_control(*owner, progress_line("failed", why));
-                send_control(*owner, error_line(ErrorCode::kFailed, why));
-                flush(*owner);
-            }
-            return;
-        }
-        const calib::CalibrationResult& fit = result->value();
-        calib::CoefficientsFile file;
-        file.sensor = CalibrationStore::to_calib_identity(sensor.identity());
-        file.created = calib::iso8601_utc(realtime_ns() / kNsPerSecond);
-        file.method = std::string(calib::method_name(fit.method));
-        file.residual_g = fit.rms;
-        file.samples = fit.static_samples;
-        file.poses = fit.poses > 0 ? fit.poses : poses;
-        file.units = "counts";
-        file.coefficients = fit.coefficients;
-        std::string saved;
-        if (!session_dry_run) {
-            if (auto s = store.save_and_apply(file); !s) {
-                log::error(s.error().message());
-                if (owner) {
-                    send_control(*owner, error_line(ErrorCode::kFailed, s.error().message()));
-                    flush(*owner);
-                }
-                return;
-            }
-            saved = store.path();
-            log::notice("calibration applied and saved to " + saved + " (std |g| "
-                + std::to_string(fit.mag_std_before) + " -> " + std::to_string(fit.mag_std_after) + " g)");
-            update_status_line(true);
-        } else {
-            log::notice("calibration dry run finished (not applied)");
-        }
-        if (!owner)
-            return;
-        send_control(*owner,
-            progress_line("done",
-                session_dry_run ? "Dry run: computed, not applied." : "Calibration applied and saved.",
-                static_cast<int>(poses)));
-        json j = { { "class", "CALIBRATION" }, { "calibrated", store.active() != nullptr },
-            { "applied", !session_dry_run }, { "dry_run", session_dry_run }, { "path", saved } };
-        j.update(CalibrationStore::file_json(file));
-        j["fit"] = { { "method", calib::method_name(fit.method) }, { "rms_g", fit.rms },
-            { "fitness", fit.fitness }, { "mag_std_before_g", fit.mag_std_before },
-            { "mag_std_after_g", fit.mag_std_after }, { "poses", fit.poses }, { "faces", fit.faces_found },
-            { "rotation_aligned", fit.rotation_aligned }, { "static_samples", fit.static_samples },
-            { "iterations", fit.iterations }, { "elapsed_s", fit.elapsed_s }, { "warnings", fit.warnings } };
-        send_control(*owner, to_line(j));
-        flush(*owner);
-    }
-
-    void cancel_session()
-    {
-        if (session_fitting) {
-            session_cancelled = true; // the worker's result is discarded when it arrives
-            return;
-        }
-        session.reset();
-        session_cancelled = false;
-    }
+    void calibration_changed() override { update_status_line(true); }
 
     // ----- status, sd_notify ------------------------------------------------------------------
 
     json status_json() const
     {
-        int watching = 0;
+        protocol::StatusReport r;
         for (const auto& [fd, c] : clients)
-            watching += c->watching ? 1 : 0;
-        json cal = store.to_json();
-        cal.erase("class");
-        json session_j = { { "running", session != nullptr } };
-        if (session) {
-            session_j["state"] = session_fitting ? "fitting" : "capturing";
-            session_j["poses_captured"] = session->poses().size();
-            session_j["poses"] = session->options().poses;
-            session_j["free"] = session->options().free;
-            session_j["dry_run"] = session_dry_run;
-            session_j["method"] = session_method;
-        }
-        json sensor_j = sensor.status_json();
-        return {
-            { "class", "STATUS" },
-            { "release", ACCELD_VERSION },
-            { "uptime", static_cast<double>(monotonic_ns() - start_mono_ns) / 1e9 },
-            { "simulated", sensor.simulated() || sensor.replaying() },
-            { "rate_hz", config.sensor.rate_hz },
-            { "sensor", sensor_j },
-            { "clients",
-                { { "connected", clients.size() }, { "watching", watching },
-                    { "max", config.socket.max_clients }, { "accepted", clients_accepted },
-                    { "refused", clients_refused } } },
-            { "counters",
-                { { "published", samples_published }, { "missed_by_daemon", samples_missed },
-                    { "dropped_messages", messages_dropped }, { "requests", requests },
-                    { "bad_requests", bad_requests } } },
-            { "calibration", cal },
-            { "session", session_j },
-            { "config",
-                { { "bus", config.sensor.bus }, { "address", sensor_j.value("address", "") },
-                    { "range_g", config.sensor.range_g },
-                    { "full_resolution", config.sensor.full_resolution },
-                    { "rate_hz", config.sensor.rate_hz }, { "mount_matrix", config.sensor.mount_matrix },
-                    { "gravity", config.sensor.gravity }, { "socket", config.socket.path },
-                    { "state_dir", config.state_dir }, { "max_clients", config.socket.max_clients },
-                    { "client_queue_bytes", config.socket.client_queue_bytes } } },
-        };
+            r.clients_watching += c->watching ? 1 : 0;
+        r.uptime_s = static_cast<double>(monotonic_ns() - start_mono_ns) / 1e9;
+        r.simulated = sensor.simulated() || sensor.replaying();
+        r.rate_hz = config.sensor.rate_hz;
+        r.sensor = sensor.status_json();
+        r.calibration = store.to_json();
+        r.session = calibration.report();
+        r.clients_connected = clients.size();
+        r.max_clients = config.socket.max_clients;
+        r.clients_accepted = clients_accepted;
+        r.clients_refused = clients_refused;
+        r.published = samples_published;
+        r.missed_by_daemon = samples_missed;
+        r.dropped_messages = messages_dropped;
+        r.requests = requests;
+        r.bad_requests = bad_requests;
+        r.bus = config.sensor.bus;
+        r.range_g = config.sensor.range_g;
+        r.full_resolution = config.sensor.full_resolution;
+        r.mount_matrix = config.sensor.mount_matrix;
+        r.gravity = config.sensor.gravity;
+        r.socket = config.socket.path;
+        r.state_dir = config.state_dir;
+        r.client_queue_bytes = config.socket.client_queue_bytes;
+        return protocol::status_object(r);
     }
 
     bool samples_flowing() const
@@ -1082,7 +852,7 @@ struct Server::Impl {
             line += " at " + std::to_string(config.sensor.rate_hz) + " Hz";
         line += store.active() ? ", calibrated" : ", uncalibrated";
         line += ", " + std::to_string(clients.size()) + " client" + (clients.size() == 1 ? "" : "s");
-        if (session)
+        if (calibration.running())
             line += ", calibration running";
         if (!force && line == last_status_line)
             return;

@@ -39,7 +39,7 @@ target_include_directories(fuzz_calib_parsers PUBLIC ${ACCELD_ROOT})
 target_link_libraries(fuzz_calib_parsers PUBLIC fuzz_common Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_options(fuzz_calib_parsers PRIVATE -fno-math-errno)
 
-add_library(fuzz_daemon_parsers STATIC ${ACCELD_ROOT}/daemon/protocol.cpp ${ACCELD_ROOT}/daemon/config.cpp)
+add_library(fuzz_daemon_parsers STATIC ${ACCELD_ROOT}/protocol/protocol.cpp ${ACCELD_ROOT}/daemon/config.cpp)
 target_include_directories(fuzz_daemon_parsers PUBLIC ${ACCELD_ROOT} ${TOMLPLUSPLUS_INCLUDE_DIR})
 target_compile_definitions(fuzz_daemon_parsers PUBLIC ACCELD_VERSION="fuzz")
 target_link_libraries(fuzz_daemon_parsers PUBLIC fuzz_calib_parsers fuzz_common Eigen3::Eigen

@@ -19,7 +19,7 @@ Status AcceldLink::connect(const std::string& path)
     if (path.size() >= sizeof addr.sun_path)
         return Error(ENAMETOOLONG, "socket path " + path + " is too long");
     std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
-    driver::UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
+    UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
     if (!fd.valid())
         return Error::from_errno(errno, "socket");
     if (::connect(fd.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0)
@@ -30,7 +30,7 @@ Status AcceldLink::connect(const std::string& path)
 
 void AcceldLink::close()
 {
-    fd_ = driver::UniqueFd();
+    fd_ = UniqueFd();
     buffer_.clear();
 }
 

@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/status.h"
-#include "driver/unique_fd.h"
+#include "common/unique_fd.h"
 
 namespace acceld::mqtt {
 
@@ -28,7 +28,7 @@ public:
     Status read_available(std::vector<nlohmann::json>& out);
 
 private:
-    driver::UniqueFd fd_;
+    UniqueFd fd_;
     std::string buffer_;
     static constexpr size_t kMaxLine = 1 << 20;
 };

@@ -30,7 +30,7 @@ for _ in $(seq 100); do
   [ -S "$sock" ] && break
   sleep 0.1
 done
-ctl() { "$build/daemon/accelctl" --socket "$sock" "$@"; }
+ctl() { "$build/cli/accelctl" --socket "$sock" "$@"; }
 ctl read >/dev/null 2>&1 || sleep 1
 
 echo "== accelctl status"

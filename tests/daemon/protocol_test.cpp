@@ -3,9 +3,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "daemon/protocol.h"
+#include "protocol/protocol.h"
 
-namespace acceld::daemon {
+namespace acceld::protocol {
 namespace {
 
 Request ok(std::string_view line)
@@ -103,5 +103,56 @@ TEST(Protocol, ErrorLineCarriesTheCode)
     EXPECT_EQ(j["message"], "calibration already running");
 }
 
+// The client's writer gives back what the daemon's parser reads, and writes only the fields that differ
+// from their defaults (accelctl's requests on the wire, as they always were).
+TEST(Protocol, RequestObjectRoundTrips)
+{
+    Request watch;
+    watch.cmd = Request::Cmd::kWatch;
+    watch.rate_hz = 5;
+    watch.raw = true;
+    EXPECT_EQ(request_object(watch).dump(), R"({"cmd":"watch","raw":true,"rate_hz":5.0})");
+    const Request w = ok(request_object(watch).dump());
+    EXPECT_EQ(w.cmd, Request::Cmd::kWatch);
+    EXPECT_DOUBLE_EQ(w.rate_hz, 5);
+    EXPECT_TRUE(w.raw);
+
+    Request cal;
+    cal.cmd = Request::Cmd::kCalibrate;
+    EXPECT_EQ(request_object(cal).dump(), R"({"cmd":"calibrate","dry_run":false})");
+    cal.method = "pso12";
+    cal.free = true;
+    cal.duration_s = 20;
+    cal.dry_run = true;
+    const Request c = ok(request_object(cal).dump());
+    EXPECT_EQ(c.method, "pso12");
+    EXPECT_TRUE(c.free);
+    EXPECT_DOUBLE_EQ(c.duration_s, 20);
+    EXPECT_TRUE(c.dry_run);
+    cal.free = false; // a duration without free mode is not written (the parser would refuse it)
+    cal.poses = 12;
+    const Request g = ok(request_object(cal).dump());
+    EXPECT_FALSE(g.free);
+    EXPECT_DOUBLE_EQ(g.duration_s, 0);
+    EXPECT_EQ(g.poses, 12);
+
+    Request fault;
+    fault.cmd = Request::Cmd::kSimulateFault;
+    fault.fault = "nack";
+    fault.count = 3;
+    const Request f = ok(request_object(fault).dump());
+    EXPECT_EQ(f.fault, "nack");
+    EXPECT_EQ(f.count, 3);
+
+    for (auto cmd :
+        { Request::Cmd::kRead, Request::Cmd::kUnwatch, Request::Cmd::kStatus, Request::Cmd::kVersion,
+            Request::Cmd::kCalibration, Request::Cmd::kCalibrationReset, Request::Cmd::kCalibrateCancel }) {
+        Request r;
+        r.cmd = cmd;
+        EXPECT_EQ(request_object(r).size(), 1u) << cmd_name(cmd);
+        EXPECT_EQ(ok(request_object(r).dump()).cmd, cmd) << cmd_name(cmd);
+    }
+}
+
 } // namespace
-} // namespace acceld::daemon
+} // namespace acceld::protocol

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "driver/ring_buffer.h"
+#include "common/ring_buffer.h"
 #include "driver/sample.h"
 
 namespace acceld::driver {

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // See protocol.h. Samples are formatted by hand (they are the hot path: one string per sample shared
 // by every watcher); everything else goes through nlohmann::json.
-#include "daemon/protocol.h"
+#include "protocol/protocol.h"
 
 #include <algorithm>
 #include <charconv>
@@ -10,10 +10,24 @@
 #include <optional>
 #include <set>
 
-namespace acceld::daemon {
+namespace acceld::protocol {
 namespace {
 
 using json = nlohmann::json;
+
+// The commands and their names on the wire, read by parse_request and written by request_object.
+constexpr std::pair<const char*, Request::Cmd> kCommands[] = {
+    { "read", Request::Cmd::kRead },
+    { "watch", Request::Cmd::kWatch },
+    { "unwatch", Request::Cmd::kUnwatch },
+    { "status", Request::Cmd::kStatus },
+    { "version", Request::Cmd::kVersion },
+    { "calibration", Request::Cmd::kCalibration },
+    { "calibration_reset", Request::Cmd::kCalibrationReset },
+    { "calibrate", Request::Cmd::kCalibrate },
+    { "calibrate_cancel", Request::Cmd::kCalibrateCancel },
+    { "simulate_fault", Request::Cmd::kSimulateFault },
+};
 
 RequestError bad(std::string message)
 {
@@ -102,18 +116,6 @@ std::variant<Request, RequestError> parse_request(std::string_view line)
     if (!cmd_it->is_string())
         return bad("\"cmd\" must be a string");
     const std::string name = cmd_it->get<std::string>();
-    static const std::pair<const char*, Request::Cmd> kCommands[] = {
-        { "read", Request::Cmd::kRead },
-        { "watch", Request::Cmd::kWatch },
-        { "unwatch", Request::Cmd::kUnwatch },
-        { "status", Request::Cmd::kStatus },
-        { "version", Request::Cmd::kVersion },
-        { "calibration", Request::Cmd::kCalibration },
-        { "calibration_reset", Request::Cmd::kCalibrationReset },
-        { "calibrate", Request::Cmd::kCalibrate },
-        { "calibrate_cancel", Request::Cmd::kCalibrateCancel },
-        { "simulate_fault", Request::Cmd::kSimulateFault },
-    };
     Request r;
     bool known = false;
     for (const auto& [n, c] : kCommands) {
@@ -204,6 +206,47 @@ std::variant<Request, RequestError> parse_request(std::string_view line)
     return r;
 }
 
+std::string_view cmd_name(Request::Cmd cmd)
+{
+    for (const auto& [name, c] : kCommands) {
+        if (c == cmd)
+            return name;
+    }
+    return "read";
+}
+
+nlohmann::json request_object(const Request& r)
+{
+    json j = { { "cmd", cmd_name(r.cmd) } };
+    switch (r.cmd) {
+    case Request::Cmd::kWatch:
+        j["raw"] = r.raw;
+        if (r.rate_hz > 0)
+            j["rate_hz"] = r.rate_hz;
+        break;
+    case Request::Cmd::kCalibrate:
+        j["dry_run"] = r.dry_run;
+        if (!r.method.empty())
+            j["method"] = r.method;
+        if (r.free) {
+            j["free"] = true;
+            if (r.duration_s > 0)
+                j["duration"] = r.duration_s;
+        }
+        if (r.poses > 0)
+            j["poses"] = r.poses;
+        break;
+    case Request::Cmd::kSimulateFault:
+        j["fault"] = r.fault;
+        if (r.count > 0)
+            j["count"] = r.count;
+        break;
+    default:
+        break;
+    }
+    return j;
+}
+
 void append_sample_open(std::string& out, const Reading& r, double gravity)
 {
     out += "{\"class\":\"SAMPLE\",\"seq\":";
@@ -272,4 +315,4 @@ nlohmann::json version_object()
         { "proto_minor", kProtocolMinor } };
 }
 
-} // namespace acceld::daemon
+} // namespace acceld::protocol

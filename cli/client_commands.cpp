@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // See client_commands.h. Human output by default (a live line on a terminal, a guided prompt with a
 // progress bar for calibrate); --json prints the daemon's objects as they come, one a line.
-#include "daemon/client_commands.h"
+#include "cli/client_commands.h"
 
 #include <cerrno>
 #include <cmath>
@@ -13,12 +13,24 @@
 #include <unistd.h>
 
 #include "calib/coefficients_file.h"
-#include "daemon/client_connection.h"
+#include "cli/exit_codes.h"
+#include "protocol/client_connection.h"
+#include "protocol/protocol.h"
 
 namespace acceld::cli {
 namespace {
 
 using json = nlohmann::json;
+using protocol::ClientConnection;
+using protocol::Request;
+
+// A request with no fields but its command.
+json request_for(Request::Cmd cmd)
+{
+    Request r;
+    r.cmd = cmd;
+    return protocol::request_object(r);
+}
 
 volatile std::sig_atomic_t g_interrupted = 0;
 
@@ -40,7 +52,7 @@ void catch_interrupts()
 
 std::string socket_of(const ClientOptions& o)
 {
-    return o.socket.empty() ? default_socket_path() : o.socket;
+    return o.socket.empty() ? protocol::default_socket_path() : o.socket;
 }
 
 struct Session {
@@ -136,7 +148,7 @@ std::string sample_text(const json& s, bool compact)
 int cmd_read(const ClientOptions& o)
 {
     json s;
-    const int rc = request(o, { { "cmd", "read" } }, "SAMPLE", s);
+    const int rc = request(o, request_for(Request::Cmd::kRead), "SAMPLE", s);
     if (rc == kExitOk && !o.json)
         std::printf("%s\n", sample_text(s, false).c_str());
     return rc;
@@ -148,10 +160,11 @@ int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
     if (!s.conn)
         return s.failure;
     catch_interrupts();
-    json req = { { "cmd", "watch" }, { "raw", raw } };
-    if (rate > 0)
-        req["rate_hz"] = rate;
-    if (auto st = s.conn->send(req); !st)
+    Request req;
+    req.cmd = Request::Cmd::kWatch;
+    req.raw = raw;
+    req.rate_hz = rate > 0 ? rate : 0;
+    if (auto st = s.conn->send(protocol::request_object(req)); !st)
         return report_io(st.error());
     const bool live = !o.json && ::isatty(STDOUT_FILENO);
     long seen = 0;
@@ -206,7 +219,7 @@ std::string hz(const json& j, const char* key)
 int cmd_status(const ClientOptions& o)
 {
     json s;
-    const int rc = request(o, { { "cmd", "status" } }, "STATUS", s);
+    const int rc = request(o, request_for(Request::Cmd::kStatus), "STATUS", s);
     if (rc != kExitOk || o.json)
         return rc;
     const json& sen = s["sensor"];
@@ -269,17 +282,14 @@ int cmd_calibrate(
     if (!s.conn)
         return s.failure;
     catch_interrupts();
-    json req = { { "cmd", "calibrate" }, { "dry_run", dry_run } };
-    if (!method.empty())
-        req["method"] = method;
-    if (free) {
-        req["free"] = true;
-        if (duration > 0)
-            req["duration"] = duration;
-    }
-    if (poses > 0)
-        req["poses"] = poses;
-    if (auto st = s.conn->send(req); !st)
+    Request req;
+    req.cmd = Request::Cmd::kCalibrate;
+    req.dry_run = dry_run;
+    req.method = method;
+    req.free = free;
+    req.duration_s = duration > 0 ? duration : 0;
+    req.poses = poses > 0 ? poses : 0;
+    if (auto st = s.conn->send(protocol::request_object(req)); !st)
         return report_io(st.error());
     const bool tty = !o.json && ::isatty(STDOUT_FILENO);
     std::string last_instruction;
@@ -292,7 +302,7 @@ int cmd_calibrate(
             if (bar_shown && tty)
                 std::printf("\n");
             std::fprintf(stderr, "accelctl: cancelling the calibration\n");
-            (void)s.conn->send({ { "cmd", "calibrate_cancel" } });
+            (void)s.conn->send(request_for(Request::Cmd::kCalibrateCancel));
         }
         auto j = s.conn->next(cancel_sent ? 3000 : 120000);
         if (!j) {
@@ -388,14 +398,14 @@ int cmd_calibration(const ClientOptions& o, const std::string& action, const std
 {
     json c;
     if (action == "reset") {
-        const int rc = request(o, { { "cmd", "calibration_reset" } }, "CALIBRATION", c);
+        const int rc = request(o, request_for(Request::Cmd::kCalibrationReset), "CALIBRATION", c);
         if (rc == kExitOk && !o.json)
             std::printf("calibration reset: the daemon runs uncalibrated\n");
         return rc;
     }
     ClientOptions quiet = o;
     quiet.json = action == "show" && o.json;
-    const int rc = request(quiet, { { "cmd", "calibration" } }, "CALIBRATION", c);
+    const int rc = request(quiet, request_for(Request::Cmd::kCalibration), "CALIBRATION", c);
     if (rc != kExitOk)
         return rc;
     if (action == "show") {

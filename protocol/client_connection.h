@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
-// accelctl's side of the socket: connect, send one request a line, read the daemon's objects.
+// A client's side of the socket (accelctl's, a bridge's): connect, send one request a line, read the
+// daemon's objects.
 #pragma once
 
 #include <string>
@@ -7,25 +8,12 @@
 #include <nlohmann/json.hpp>
 
 #include "common/status.h"
-#include "driver/unique_fd.h"
+#include "common/unique_fd.h"
 
-namespace acceld::cli {
-
-// sysexits-style exit statuses of accelctl.
-inline constexpr int kExitOk = 0;
-inline constexpr int kExitDataErr = 65; // a calibration the data could not support
-inline constexpr int kExitUsage = 64;
-inline constexpr int kExitUnavailable = 69;
-inline constexpr int kExitCantCreate = 73;
-inline constexpr int kExitTempFail = 75;
-inline constexpr int kExitNoPerm = 77;
-inline constexpr int kExitInterrupted = 130;
+namespace acceld::protocol {
 
 // The socket to use: --socket, else $ACCELD_SOCKET, else /run/acceld/acceld.sock.
 std::string default_socket_path();
-
-// The exit status for an ERROR object's "code".
-int exit_code_for(const std::string& code);
 
 class ClientConnection {
 public:
@@ -41,18 +29,15 @@ public:
     const nlohmann::json& version() const { return version_; }
 
 private:
-    explicit ClientConnection(driver::UniqueFd fd)
+    explicit ClientConnection(UniqueFd fd)
         : fd_(std::move(fd))
     {
     }
 
-    driver::UniqueFd fd_;
+    UniqueFd fd_;
     std::string buffer_;
     std::string last_line_;
     nlohmann::json version_;
 };
 
-// Exit status for a failed connect.
-int exit_code_for_connect(const Error& error);
-
-} // namespace acceld::cli
+} // namespace acceld::protocol

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // accelctl fit: offline calibration of a recording file, no daemon needed. Human summary, --json, a
 // comparison of the methods (--compare), an SVG report (--report) and a coefficient file (--output).
-#include "daemon/fit_command.h"
+#include "cli/fit_command.h"
 
 #include <cerrno>
 #include <cstdio>
@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli/exit_codes.h"
 #include "calib/calibrator.h"
 #include "calib/coefficients_file.h"
 #include "calib/svg_report.h"
@@ -20,10 +21,6 @@
 namespace acceld::cli {
 namespace {
 
-constexpr int kExitUsage = 64; // EX_USAGE
-constexpr int kExitDataError = 65; // EX_DATAERR
-constexpr int kExitNoInput = 66; // EX_NOINPUT
-constexpr int kExitCantCreate = 73; // EX_CANTCREAT
 
 struct FitArgs {
     std::string input;
@@ -184,7 +181,7 @@ int run_fit(const FitArgs& args)
     auto rec = calib::load_recording(args.input);
     if (!rec) {
         std::fprintf(stderr, "accelctl fit: %s\n", rec.error().message().c_str());
-        return rec.error().code() == ENOENT || rec.error().code() == EACCES ? kExitNoInput : kExitDataError;
+        return rec.error().code() == ENOENT || rec.error().code() == EACCES ? kExitNoInput : kExitDataErr;
     }
     if (!args.units.empty()) {
         const calib::Units u = calib::parse_units(args.units);
@@ -209,7 +206,7 @@ int run_fit(const FitArgs& args)
     auto data = calib::prepare(rec.value(), options);
     if (!data) {
         std::fprintf(stderr, "accelctl fit: %s\n", data.error().message().c_str());
-        return kExitDataError;
+        return kExitDataErr;
     }
 
     std::vector<std::pair<calib::Method, Result<calib::CalibrationResult>>> rows;
@@ -236,12 +233,12 @@ int run_fit(const FitArgs& args)
         }
         const bool any
             = std::any_of(rows.begin(), rows.end(), [](const auto& row) { return row.second.ok(); });
-        rc = any ? 0 : kExitDataError;
+        rc = any ? 0 : kExitDataErr;
     } else {
         const auto& r = rows.front().second;
         if (!r.ok()) {
             std::fprintf(stderr, "accelctl fit: %s\n", r.error().message().c_str());
-            return kExitDataError;
+            return kExitDataErr;
         }
         if (args.json)
             std::printf("%s\n", result_json(r.value()).dump().c_str());
@@ -263,16 +260,11 @@ int run_fit(const FitArgs& args)
     }
     if (!args.output.empty() && !args.compare && rows.front().second.ok()) {
         const auto& r = rows.front().second.value();
-        calib::CoefficientsFile f;
-        f.created = calib::iso8601_utc(static_cast<int64_t>(std::time(nullptr)));
-        f.method = std::string(calib::method_name(r.method));
-        f.residual_g = r.rms;
-        f.samples = r.static_samples;
-        f.poses = r.poses;
-        f.units = std::string(
-            calib::units_name(r.units == calib::Units::unknown ? calib::Units::counts : r.units));
-        f.sensor.lsb_per_g = r.raw_per_g;
-        f.coefficients = r.coefficients;
+        // Made offline: the sensor is unknown but for its scale, which the fit found.
+        calib::SensorIdentity sensor;
+        sensor.lsb_per_g = r.raw_per_g;
+        const calib::CoefficientsFile f
+            = calib::to_coefficients_file(r, sensor, static_cast<int64_t>(std::time(nullptr)));
         if (auto st = calib::save_coefficients(args.output, f); !st) {
             std::fprintf(stderr, "accelctl fit: %s\n", st.error().message().c_str());
             return kExitCantCreate;

@@ -7,10 +7,10 @@
 #include <CLI/CLI.hpp>
 #pragma GCC diagnostic pop
 
-#include "daemon/client_commands.h"
-#include "daemon/fit_command.h"
-#include "daemon/noise_command.h"
-#include "daemon/probe_command.h"
+#include "cli/client_commands.h"
+#include "cli/fit_command.h"
+#include "cli/noise_command.h"
+#include "cli/probe_command.h"
 #include "mqtt/fleet_command.h"
 
 int main(int argc, char** argv)

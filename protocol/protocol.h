@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The socket protocol (docs/PROTOCOL.md): one JSON object a line each way, every object with a
-// "class". Parses requests strictly and formats the daemon's objects; no I/O here.
+// "class". Requests: parsed strictly here (the daemon) and written here (accelctl). Replies: SAMPLE,
+// ERROR and VERSION here, the others in protocol/replies.h; each object has one writer. No I/O here.
 #pragma once
 
 #include <array>
@@ -12,7 +13,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-namespace acceld::daemon {
+namespace acceld::protocol {
 
 inline constexpr int kProtocolMajor = 1;
 inline constexpr int kProtocolMinor = 0;
@@ -65,6 +66,12 @@ struct RequestError {
 
 std::variant<Request, RequestError> parse_request(std::string_view line);
 
+// The command's name on the wire ("calibration_reset").
+std::string_view cmd_name(Request::Cmd cmd);
+// The request as a client sends it: "cmd" and the fields that differ from their defaults, so that
+// parse_request(request_object(r).dump()) gives r back.
+nlohmann::json request_object(const Request& r);
+
 // One reading ready to publish.
 struct Reading {
     uint64_t seq = 0;
@@ -88,4 +95,4 @@ std::string to_line(const nlohmann::json& object); // compact, with the newline
 std::string error_line(ErrorCode code, std::string_view message);
 nlohmann::json version_object();
 
-} // namespace acceld::daemon
+} // namespace acceld::protocol

@@ -2,7 +2,7 @@
 // accelctl noise: the sensor's noise figures from the Allan deviation of a still recording, read from a
 // file (--input, offline) or recorded through the daemon (--duration). A table beside the datasheet's
 // figures, --json, Kalibr's imu.yaml (--kalibr) and a log-log plot (--report).
-#include "daemon/noise_command.h"
+#include "cli/noise_command.h"
 
 #include <cerrno>
 #include <cmath>
@@ -17,7 +17,7 @@
 #include "calib/allan_deviation.h"
 #include "calib/noise_report.h"
 #include "calib/recording.h"
-#include "daemon/client_connection.h"
+#include "protocol/client_connection.h"
 
 namespace acceld::cli {
 namespace {

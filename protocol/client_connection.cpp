@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // See client_connection.h.
-#include "daemon/client_connection.h"
+#include "protocol/client_connection.h"
 
 #include <cerrno>
 #include <cstdlib>
@@ -11,30 +11,12 @@
 #include <sys/un.h>
 #include <unistd.h>
 
-namespace acceld::cli {
+namespace acceld::protocol {
 
 std::string default_socket_path()
 {
     const char* env = std::getenv("ACCELD_SOCKET");
     return env != nullptr && *env != '\0' ? env : "/run/acceld/acceld.sock";
-}
-
-int exit_code_for(const std::string& code)
-{
-    if (code == "busy" || code == "too_many_clients")
-        return kExitTempFail;
-    if (code == "permission")
-        return kExitNoPerm;
-    if (code == "unavailable")
-        return kExitUnavailable;
-    if (code == "failed")
-        return kExitDataErr;
-    return kExitUsage;
-}
-
-int exit_code_for_connect(const Error& error)
-{
-    return error.code() == EACCES || error.code() == EPERM ? kExitNoPerm : kExitUnavailable;
 }
 
 Result<ClientConnection> ClientConnection::connect(const std::string& path)
@@ -44,7 +26,7 @@ Result<ClientConnection> ClientConnection::connect(const std::string& path)
     if (path.size() >= sizeof addr.sun_path)
         return Error(ENAMETOOLONG, "socket path " + path + " is too long");
     std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
-    driver::UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+    UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
     if (!fd.valid())
         return Error::from_errno(errno, "socket");
     if (::connect(fd.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
@@ -116,4 +98,4 @@ Result<nlohmann::json> ClientConnection::next(int timeout_ms)
     }
 }
 
-} // namespace acceld::cli
+} // namespace acceld::protocol

@@ -4,7 +4,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "daemon/client_commands.h"
+#include "cli/client_commands.h"
 
 namespace acceld::cli {
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // accelctl probe: the bring-up tool. Opens the ADXL345 directly (or the simulated one), prints its
 // DEVID, the configuration, the self-test verdict, a few seconds of samples and a noise summary.
-#include "daemon/probe_command.h"
+#include "cli/probe_command.h"
 
 #include <cmath>
 #include <cstdio>
@@ -12,19 +12,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli/exit_codes.h"
 #include "common/clock.h"
 #include "driver/adxl345.h"
 #include "driver/i2c_dev_bus.h"
 #include "driver/rate_plan.h"
-#include "driver/ring_buffer.h"
+#include "common/ring_buffer.h"
 #include "driver/sampler.h"
 #include "sim/simulated_adxl345.h"
 
 namespace acceld::cli {
 namespace {
 
-constexpr int kExitUsage = 64; // EX_USAGE
-constexpr int kExitUnavailable = 69; // EX_UNAVAILABLE
 constexpr int64_t kStreamingDeadlineNs = 3 * kNsPerSecond; // from start to the first sample
 
 struct ProbeOptions {
@@ -153,7 +152,7 @@ int run_probe(const ProbeOptions& options)
     config.address = addr;
     config.output_hz = options.rate_hz;
     const size_t capacity = static_cast<size_t>(options.seconds * options.rate_hz) + 64;
-    driver::RingBuffer<driver::Sample> ring(capacity);
+    RingBuffer<driver::Sample> ring(capacity);
     driver::InterruptSource* irq = simulated ? &simulated->int_line(1) : nullptr;
     driver::Sampler sampler(*bus, config, clock, ring, irq);
 
@@ -201,11 +200,11 @@ int run_probe(const ProbeOptions& options)
         driver::Sample s;
         for (;;) {
             const auto result = ring.read(cursor, s);
-            if (result == driver::RingBuffer<driver::Sample>::ReadResult::kOverwritten) {
+            if (result == RingBuffer<driver::Sample>::ReadResult::kOverwritten) {
                 cursor = ring.oldest_position();
                 continue;
             }
-            if (result != driver::RingBuffer<driver::Sample>::ReadResult::kOk)
+            if (result != RingBuffer<driver::Sample>::ReadResult::kOk)
                 break;
             ++cursor;
             if (summary.n == 0)

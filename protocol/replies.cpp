@@ -1,0 +1,130 @@
+// See replies.h. Every object is an nlohmann::json object (keys sorted on output), so the order in which
+// fields are set here never shows on the wire.
+#include "protocol/replies.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace acceld::protocol {
+namespace {
+
+using json = nlohmann::json;
+
+std::string hex(int v)
+{
+    char buf[8];
+    std::snprintf(buf, sizeof buf, "0x%02X", v & 0xFF);
+    return buf;
+}
+
+// The coefficient file's fields as CALIBRATION carries them (addresses and DEVID in hex).
+json file_fields(const calib::CoefficientsFile& f)
+{
+    const auto& K = f.coefficients.K;
+    const auto& b = f.coefficients.b;
+    return {
+        { "method", f.method },
+        { "created", f.created },
+        { "residual_g", f.residual_g },
+        { "samples", f.samples },
+        { "poses", f.poses },
+        { "units", f.units },
+        { "matrix",
+            { { K(0, 0), K(0, 1), K(0, 2) }, { K(1, 0), K(1, 1), K(1, 2) }, { K(2, 0), K(2, 1), K(2, 2) } } },
+        { "bias", { b.x(), b.y(), b.z() } },
+        { "sensor",
+            { { "bus", f.sensor.bus }, { "address", hex(f.sensor.address) }, { "devid", hex(f.sensor.devid) },
+                { "range_g", f.sensor.range_g }, { "full_resolution", f.sensor.full_resolution },
+                { "lsb_per_g", f.sensor.lsb_per_g } } },
+    };
+}
+
+json fit_fields(const calib::CalibrationResult& fit)
+{
+    return { { "method", calib::method_name(fit.method) }, { "rms_g", fit.rms }, { "fitness", fit.fitness },
+        { "mag_std_before_g", fit.mag_std_before }, { "mag_std_after_g", fit.mag_std_after },
+        { "poses", fit.poses }, { "faces", fit.faces_found }, { "rotation_aligned", fit.rotation_aligned },
+        { "static_samples", fit.static_samples }, { "iterations", fit.iterations },
+        { "elapsed_s", fit.elapsed_s }, { "warnings", fit.warnings } };
+}
+
+} // namespace
+
+json watch_object(double rate_hz, bool raw)
+{
+    return { { "class", "WATCH" }, { "enable", true }, { "rate_hz", rate_hz }, { "raw", raw } };
+}
+
+json unwatch_object()
+{
+    return { { "class", "WATCH" }, { "enable", false } };
+}
+
+json fault_object(const std::string& fault, int count)
+{
+    return { { "class", "FAULT" }, { "fault", fault }, { "count", count } };
+}
+
+json progress_object(const Progress& p)
+{
+    return { { "class", "PROGRESS" }, { "state", p.state }, { "pose", p.pose }, { "poses", p.poses },
+        { "fraction", std::round(p.fraction * 1000) / 1000 }, { "instruction", p.instruction },
+        { "message", p.message } };
+}
+
+json calibration_object(const CalibrationReply& c)
+{
+    json j = { { "class", "CALIBRATION" }, { "calibrated", c.calibrated }, { "path", c.path } };
+    if (c.report)
+        j["report"] = *c.report;
+    if (c.dry_run) {
+        j["applied"] = !*c.dry_run;
+        j["dry_run"] = *c.dry_run;
+    }
+    if (c.file)
+        j.update(file_fields(*c.file));
+    if (c.fit)
+        j["fit"] = fit_fields(*c.fit);
+    return j;
+}
+
+json status_object(const StatusReport& s)
+{
+    json calibration = s.calibration;
+    calibration.erase("class");
+    json session = { { "running", s.session.running } };
+    if (s.session.running) {
+        session["state"] = s.session.state;
+        session["poses_captured"] = s.session.poses_captured;
+        session["poses"] = s.session.poses;
+        session["free"] = s.session.free;
+        session["dry_run"] = s.session.dry_run;
+        session["method"] = s.session.method;
+    }
+    return {
+        { "class", "STATUS" },
+        { "release", ACCELD_VERSION },
+        { "uptime", s.uptime_s },
+        { "simulated", s.simulated },
+        { "rate_hz", s.rate_hz },
+        { "sensor", s.sensor },
+        { "clients",
+            { { "connected", s.clients_connected }, { "watching", s.clients_watching },
+                { "max", s.max_clients }, { "accepted", s.clients_accepted },
+                { "refused", s.clients_refused } } },
+        { "counters",
+            { { "published", s.published }, { "missed_by_daemon", s.missed_by_daemon },
+                { "dropped_messages", s.dropped_messages }, { "requests", s.requests },
+                { "bad_requests", s.bad_requests } } },
+        { "calibration", calibration },
+        { "session", session },
+        { "config",
+            { { "bus", s.bus }, { "address", s.sensor.value("address", "") }, { "range_g", s.range_g },
+                { "full_resolution", s.full_resolution }, { "rate_hz", s.rate_hz },
+                { "mount_matrix", s.mount_matrix }, { "gravity", s.gravity }, { "socket", s.socket },
+                { "state_dir", s.state_dir }, { "max_clients", s.max_clients },
+                { "client_queue_bytes", s.client_queue_bytes } } },
+    };
+}
+
+} // namespace acceld::protocol

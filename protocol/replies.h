@@ -1,0 +1,87 @@
+// The daemon's replies other than SAMPLE, ERROR and VERSION (protocol/protocol.h): WATCH, FAULT,
+// PROGRESS, CALIBRATION and STATUS, each built by one function here from plain values, so that the
+// daemon decides what to say and this file alone decides how it looks on the wire.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "calib/calibrator.h"
+#include "calib/coefficients_file.h"
+
+namespace acceld::protocol {
+
+// WATCH: the answer to watch (enable) and unwatch.
+nlohmann::json watch_object(double rate_hz, bool raw);
+nlohmann::json unwatch_object();
+
+// FAULT: a simulated fault was injected.
+nlohmann::json fault_object(const std::string& fault, int count);
+
+// PROGRESS: a calibration session's step.
+struct Progress {
+    std::string state; // "waiting", "capturing", "captured", "rejected", "fitting", "done", "failed", ...
+    int pose = 0; // poses captured so far
+    int poses = 0; // poses wanted (guided) or 0 (free)
+    double fraction = 0; // 0..1 of the capture phase (rounded to 0.001 on the wire)
+    std::string instruction;
+    std::string message;
+};
+nlohmann::json progress_object(const Progress& p);
+
+// CALIBRATION: the coefficients in force (answer to calibration, calibration_reset, and part of
+// STATUS) or the result of a session (with "applied", "dry_run" and the fit's figures).
+struct CalibrationReply {
+    bool calibrated = false; // coefficients are in force
+    std::string path; // the file, or "" after a dry run
+    const calib::CoefficientsFile* file = nullptr; // described; null: no coefficients
+    std::optional<std::string> report; // the store's account of its file
+    std::optional<bool> dry_run; // set after a session: "applied" is its negation
+    const calib::CalibrationResult* fit = nullptr; // set after a session
+};
+nlohmann::json calibration_object(const CalibrationReply& c);
+
+// STATUS: the daemon's whole state. The sensor's own part is built by the sensor runtime from the
+// driver's status (its fields are the driver's counters, one to one).
+struct SessionReport {
+    bool running = false;
+    std::string state; // "capturing", "fitting", ...
+    size_t poses_captured = 0;
+    int poses = 0;
+    bool free = false;
+    bool dry_run = false;
+    std::string method;
+};
+struct StatusReport {
+    double uptime_s = 0;
+    bool simulated = false;
+    int rate_hz = 0;
+    nlohmann::json sensor;
+    nlohmann::json calibration; // calibration_object() of the calibration in force
+    SessionReport session;
+    size_t clients_connected = 0;
+    int clients_watching = 0;
+    int max_clients = 0;
+    uint64_t clients_accepted = 0;
+    uint64_t clients_refused = 0;
+    uint64_t published = 0;
+    uint64_t missed_by_daemon = 0;
+    uint64_t dropped_messages = 0;
+    uint64_t requests = 0;
+    uint64_t bad_requests = 0;
+    // The configuration in force.
+    std::string bus;
+    int range_g = 0;
+    bool full_resolution = true;
+    std::string mount_matrix;
+    double gravity = 0;
+    std::string socket;
+    std::string state_dir;
+    size_t client_queue_bytes = 0;
+};
+nlohmann::json status_object(const StatusReport& s);
+
+} // namespace acceld::protocol
