@@ -17,12 +17,15 @@
 #include "calib/allan_deviation.h"
 #include "calib/noise_report.h"
 #include "calib/recording.h"
+#include "cli/exit_codes.h"
 #include "protocol/client_connection.h"
 
 namespace acceld::cli {
 namespace {
 
 using json = nlohmann::json;
+using protocol::ClientConnection;
+using protocol::default_socket_path;
 
 struct NoiseArgs {
     std::string input;

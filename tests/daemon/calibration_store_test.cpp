@@ -21,9 +21,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-SensorIdentity simulated()
+calib::SensorIdentity simulated()
 {
-    SensorIdentity s;
+    calib::SensorIdentity s;
     s.bus = "simulated";
     s.address = 0x53;
     s.devid = 0xE5;
@@ -33,7 +33,7 @@ SensorIdentity simulated()
 calib::CoefficientsFile good_file(const std::string& method = "auto")
 {
     calib::CoefficientsFile f;
-    f.sensor = CalibrationStore::to_calib_identity(simulated());
+    f.sensor = simulated();
     f.created = "2026-12-14T00:00:00Z";
     f.method = method;
     f.residual_g = 0.004;
