@@ -37,13 +37,13 @@ void BM_PsoOn2000Samples(benchmark::State& state)
 {
     const calib::FitPoints& points = two_thousand_samples();
     const calib::InitialEstimate est = calib::estimate_from_data(points);
-    const calib::Bounds bounds = calib::search_bounds(calib::Gauge::symmetric, est);
+    const calib::Bounds bounds = calib::search_bounds(calib::Gauge::kSymmetric, est);
     uint64_t seed = 1;
     long iterations = 0;
     for (auto _ : state) {
         const calib::PsoResult r = calib::minimize_pso(
             [&](std::span<const double> p) {
-                return calib::fitness(points, calib::from_parameters(calib::Gauge::symmetric, p));
+                return calib::fitness(points, calib::from_parameters(calib::Gauge::kSymmetric, p));
             },
             bounds, {}, seed++);
         iterations += r.iterations;
@@ -74,12 +74,12 @@ void BM_PsoOnIntervalMeansOf2000Samples(benchmark::State& state)
         n += 1;
     }
     const calib::InitialEstimate est = calib::estimate_from_data(means);
-    const calib::Bounds bounds = calib::search_bounds(calib::Gauge::symmetric, est);
+    const calib::Bounds bounds = calib::search_bounds(calib::Gauge::kSymmetric, est);
     uint64_t seed = 1;
     for (auto _ : state) {
         const calib::PsoResult r = calib::minimize_pso(
             [&](std::span<const double> p) {
-                return calib::fitness(means, calib::from_parameters(calib::Gauge::symmetric, p));
+                return calib::fitness(means, calib::from_parameters(calib::Gauge::kSymmetric, p));
             },
             bounds, {}, seed++);
         benchmark::DoNotOptimize(r.best_value);
@@ -120,8 +120,8 @@ void BM_WholeFitXsensIncludingParsing(benchmark::State& state)
     state.SetLabel(std::string(calib::method_name(method)));
 }
 BENCHMARK(BM_WholeFitXsensIncludingParsing)
-    ->Arg(static_cast<int>(calib::Method::automatic))
-    ->Arg(static_cast<int>(calib::Method::pso))
+    ->Arg(static_cast<int>(calib::Method::kAutomatic))
+    ->Arg(static_cast<int>(calib::Method::kPso))
     ->Unit(benchmark::kMillisecond);
 
 } // namespace

@@ -248,26 +248,26 @@ Result<NoiseAnalysis> analyse_noise(const Recording& rec, const NoiseOptions& op
         mean += h;
     mean /= static_cast<double>(n);
     switch (rec.units) {
-    case Units::g:
+    case Units::kG:
         out.units_per_g = 1;
         break;
-    case Units::m_per_s2:
+    case Units::kMetresPerS2:
         out.units_per_g = kStandardGravity;
         break;
-    case Units::counts:
+    case Units::kCounts:
         out.units_per_g = options.lsb_per_g;
         break;
-    case Units::unknown: {
+    case Units::kUnknown: {
         const double r = mean.norm();
         if (r > 0.5 && r < 1.5) {
             out.units_per_g = 1;
-            out.units = Units::g;
+            out.units = Units::kG;
         } else if (r > 0.5 * kStandardGravity && r < 1.5 * kStandardGravity) {
             out.units_per_g = kStandardGravity;
-            out.units = Units::m_per_s2;
+            out.units = Units::kMetresPerS2;
         } else {
             out.units_per_g = options.lsb_per_g;
-            out.units = Units::counts;
+            out.units = Units::kCounts;
         }
         break;
     }

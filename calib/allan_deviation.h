@@ -71,7 +71,7 @@ struct NoiseAnalysis {
     size_t samples = 0;
     double rate_hz = 0;
     double duration_s = 0;
-    Units units = Units::unknown; // of the recording
+    Units units = Units::kUnknown; // of the recording
     double units_per_g = 1; // raw units per g used to convert
     Vec3 mean_g = Vec3::Zero(); // mean specific force (the orientation it was recorded in)
     double still_fraction = 0;

@@ -18,11 +18,11 @@ constexpr double kMaxGapS = 1.0;
 std::string_view verdict_name(HealthVerdict verdict)
 {
     switch (verdict) {
-    case HealthVerdict::ok:
+    case HealthVerdict::kOk:
         return "ok";
-    case HealthVerdict::drifted:
+    case HealthVerdict::kDrifted:
         return "drifted";
-    case HealthVerdict::unknown:
+    case HealthVerdict::kUnknown:
         break;
     }
     return "unknown";
@@ -50,7 +50,7 @@ CalibrationHealth::CalibrationHealth(HealthOptions options)
     options_.window_s = std::max(options_.window_s, options_.detection.min_interval_s);
     capacity_ = static_cast<size_t>(std::ceil(options_.chunk_s * std::max(1.0, options_.max_rate_hz))) + 1;
     chunk_.source = "calibration health";
-    chunk_.units = Units::g;
+    chunk_.units = Units::kG;
     chunk_.t.reserve(capacity_);
     chunk_.h.reserve(capacity_);
     z_ = two_sided_z(options_.alpha);
@@ -166,10 +166,10 @@ std::optional<HealthChange> CalibrationHealth::analyse_chunk()
     const HealthVerdict before = report_.verdict;
     HealthVerdict after = before;
     if (std::abs(residual) > report_.threshold_g)
-        after = HealthVerdict::drifted;
-    else if (before != HealthVerdict::drifted
+        after = HealthVerdict::kDrifted;
+    else if (before != HealthVerdict::kDrifted
         || std::abs(residual) <= options_.recover_fraction * report_.threshold_g)
-        after = HealthVerdict::ok;
+        after = HealthVerdict::kOk;
     if (after == before)
         return std::nullopt;
     report_.verdict = after;

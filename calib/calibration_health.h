@@ -15,7 +15,7 @@
 
 namespace acceld::calib {
 
-enum class HealthVerdict { unknown, ok, drifted };
+enum class HealthVerdict { kUnknown, kOk, kDrifted };
 std::string_view verdict_name(HealthVerdict verdict);
 
 struct HealthOptions {
@@ -40,7 +40,7 @@ struct HealthOptions {
 };
 
 struct HealthReport {
-    HealthVerdict verdict = HealthVerdict::unknown;
+    HealthVerdict verdict = HealthVerdict::kUnknown;
     std::optional<double> residual_g; // mean |g| - 1 over the latest window of still time
     double expected_g = 0; // its standard deviation if the calibration holds
     double threshold_g = 0; // |residual_g| beyond this is drifted: z(alpha) x expected_g
@@ -51,8 +51,8 @@ struct HealthReport {
 };
 
 struct HealthChange {
-    HealthVerdict from = HealthVerdict::unknown;
-    HealthVerdict to = HealthVerdict::unknown;
+    HealthVerdict from = HealthVerdict::kUnknown;
+    HealthVerdict to = HealthVerdict::kUnknown;
     HealthReport report;
 };
 

@@ -112,13 +112,13 @@ std::vector<Vec3> calibrated_directions(const PreparedData& data, const Coeffici
 std::string_view method_name(Method method)
 {
     switch (method) {
-    case Method::six_position:
+    case Method::kSixPosition:
         return "six-position";
-    case Method::pso:
+    case Method::kPso:
         return "pso";
-    case Method::pso12:
+    case Method::kPso12:
         return "pso12";
-    case Method::automatic:
+    case Method::kAutomatic:
         break;
     }
     return "auto";
@@ -127,11 +127,11 @@ std::string_view method_name(Method method)
 std::string_view parameter_state_name(ParameterState state)
 {
     switch (state) {
-    case ParameterState::held:
+    case ParameterState::kHeld:
         return "held";
-    case ParameterState::undetermined:
+    case ParameterState::kUndetermined:
         return "undetermined";
-    case ParameterState::fitted:
+    case ParameterState::kFitted:
         break;
     }
     return "fitted";
@@ -139,11 +139,11 @@ std::string_view parameter_state_name(ParameterState state)
 
 std::optional<Method> parse_method(std::string_view name)
 {
-    for (Method m : { Method::six_position, Method::pso, Method::pso12, Method::automatic })
+    for (Method m : { Method::kSixPosition, Method::kPso, Method::kPso12, Method::kAutomatic })
         if (name == method_name(m))
             return m;
     if (name == "six" || name == "sixpos" || name == "six_position")
-        return Method::six_position;
+        return Method::kSixPosition;
     return std::nullopt;
 }
 
@@ -304,18 +304,18 @@ Result<PreparedData> prepare(const Recording& rec, const CalibrationOptions& opt
     // Units: as given, else from the radius (1 g, 9.8 m/s^2, or counts).
     data.units = rec.units;
     const double r = data.estimate.radius;
-    if (data.units == Units::unknown) {
+    if (data.units == Units::kUnknown) {
         if (r > 0.5 && r < 2.0)
-            data.units = Units::g;
+            data.units = Units::kG;
         else if (r > 5 && r < 20)
-            data.units = Units::m_per_s2;
+            data.units = Units::kMetresPerS2;
         else
-            data.units = Units::counts;
+            data.units = Units::kCounts;
     }
     // The "before" view: the raw values with only a nominal scale, as a user would read them.
     if (options.raw_offset) {
         data.raw_offset = *options.raw_offset;
-    } else if (data.units == Units::counts) {
+    } else if (data.units == Units::kCounts) {
         Vec3 lo = rec.h[0], hi = rec.h[0];
         for (const Vec3& h : rec.h) {
             lo = lo.cwiseMin(h);
@@ -328,9 +328,9 @@ Result<PreparedData> prepare(const Recording& rec, const CalibrationOptions& opt
     }
     if (options.nominal_per_g) {
         data.nominal_per_g = *options.nominal_per_g;
-    } else if (data.units == Units::g) {
+    } else if (data.units == Units::kG) {
         data.nominal_per_g = 1;
-    } else if (data.units == Units::m_per_s2) {
+    } else if (data.units == Units::kMetresPerS2) {
         data.nominal_per_g = kStandardGravity;
     } else {
         double sum = 0;
@@ -358,15 +358,15 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
     res.detection_threshold = data.analysis.threshold;
     res.detection_window = data.analysis.window;
     res.warnings = data.warnings;
-    const Gauge gauge = options.method == Method::pso12 || options.method == Method::six_position
-        ? Gauge::full
-        : Gauge::symmetric;
+    const Gauge gauge = options.method == Method::kPso12 || options.method == Method::kSixPosition
+        ? Gauge::kFull
+        : Gauge::kSymmetric;
     std::vector<bool> free_parameters; // empty: every parameter of the gauge is fitted
     const auto& faces = data.faces;
     res.faces_found = static_cast<int>(
         std::count_if(faces.begin(), faces.end(), [](const auto& f) { return f.has_value(); }));
 
-    if (options.method == Method::six_position) {
+    if (options.method == Method::kSixPosition) {
         if (res.faces_found < 6)
             return refuse(data.source
                 + ": six-position needs a still interval on each of the six faces; found "
@@ -381,7 +381,7 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
             res.warnings.push_back("six-position uses 6 of the " + std::to_string(data.poses)
                 + " poses; six poses overfit, prefer auto");
     } else {
-        const bool automatic = options.method == Method::automatic;
+        const bool automatic = options.method == Method::kAutomatic;
         const size_t needed = automatic ? options.min_poses_auto : options.min_poses;
         if (data.poses < needed)
             return refuse(data.source + ": only " + std::to_string(data.poses)
@@ -402,7 +402,7 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
 
         if (data.poses >= options.min_poses || !automatic) {
             const FitPoints& points
-                = options.pso_fit_data == FitData::interval_means ? data.means : data.static_samples;
+                = options.pso_fit_data == FitData::kIntervalMeans ? data.means : data.static_samples;
             const Bounds bounds = search_bounds(gauge, data.estimate);
             const PsoResult pso = minimize_pso(
                 [&](std::span<const double> p) { return fitness(points, from_parameters(gauge, p)); }, bounds,
@@ -425,10 +425,10 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
                     h[f] = data.analysis.intervals[*faces[f]].mean;
                 start = six_position_closed_form(h);
             }
-            std::vector<double> p = to_parameters(Gauge::symmetric, start);
+            std::vector<double> p = to_parameters(Gauge::kSymmetric, start);
             if (!at_six_position)
                 p[6] = p[7] = p[8] = 0;
-            start = from_parameters(Gauge::symmetric, p);
+            start = from_parameters(Gauge::kSymmetric, p);
             free_parameters.assign(9, true);
             free_parameters[6] = free_parameters[7] = free_parameters[8] = false;
             // Greedily free the cross term that keeps the normal equations best conditioned, while the
@@ -441,7 +441,7 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
                         continue;
                     std::vector<bool> trial = free_parameters;
                     trial[k] = true;
-                    const double c = standard_errors(data.means, Gauge::symmetric, start, trial).condition;
+                    const double c = standard_errors(data.means, Gauge::kSymmetric, start, trial).condition;
                     if (c < best_cond) {
                         best_cond = c;
                         best = k;
@@ -451,7 +451,7 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
                     break;
                 free_parameters[best] = true;
             }
-            const std::vector<const char*> names = parameter_names(Gauge::symmetric);
+            const std::vector<const char*> names = parameter_names(Gauge::kSymmetric);
             std::string held;
             for (size_t k = 6; k < 9; ++k)
                 if (!free_parameters[k])
@@ -465,14 +465,14 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
             res.warnings.push_back(res.held_reason);
             res.coefficients = start;
         }
-        if (options.method == Method::pso12)
+        if (options.method == Method::kPso12)
             res.warnings.push_back(
                 "pso12: the rotation of K is undetermined (the fitness sees only |K (h - b)|, its "
                 "Jacobian has rank 9 of 12); magnitude is fitted, tilt is not");
 
         if (automatic) {
             const PolishResult lm = polish_levenberg_marquardt(
-                data.static_samples, Gauge::symmetric, res.coefficients, 100, free_parameters);
+                data.static_samples, Gauge::kSymmetric, res.coefficients, 100, free_parameters);
             res.coefficients = lm.coefficients;
             res.iterations += lm.iterations;
             // Rotation onto the box frame: the six faces, else a known level pose.
@@ -533,22 +533,22 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
     res.rms = std::sqrt(res.fitness);
     res.raw_per_g = 3.0 / res.coefficients.K.jacobiSvd().singularValues().sum();
 
-    const Gauge se_gauge = options.method == Method::pso12 || options.method == Method::six_position
-        ? Gauge::full
-        : Gauge::symmetric;
+    const Gauge se_gauge = options.method == Method::kPso12 || options.method == Method::kSixPosition
+        ? Gauge::kFull
+        : Gauge::kSymmetric;
     Coefficients se_at = res.coefficients;
-    if (options.method == Method::automatic) {
+    if (options.method == Method::kAutomatic) {
         // The standard errors are those of the symmetric parameters, before the rotation onto the box.
-        const std::vector<double> p = to_parameters(Gauge::symmetric, res.coefficients);
-        se_at = from_parameters(Gauge::symmetric, p);
+        const std::vector<double> p = to_parameters(Gauge::kSymmetric, res.coefficients);
+        se_at = from_parameters(Gauge::kSymmetric, p);
     }
     const ParameterErrors se = standard_errors(data.static_samples, se_gauge, se_at, free_parameters);
-    if (options.method != Method::six_position && !(se.condition <= options.max_parameter_condition))
+    if (options.method != Method::kSixPosition && !(se.condition <= options.max_parameter_condition))
         return refuse(data.source + ": the poses leave part of K undetermined (condition number "
             + fmt(se.condition)
             + " of the fit's normal equations): add poses between the axes, e.g. resting on the "
             + "edges and corners of a box; " + kPoseAdvice);
-    if (options.method != Method::six_position && se.condition > options.warn_parameter_condition)
+    if (options.method != Method::kSixPosition && se.condition > options.warn_parameter_condition)
         res.warnings.push_back("some parameters are poorly determined by these poses (condition number "
             + fmt(se.condition)
             + "): poses between the axes (edges and corners of a box) make the fit generalise");
@@ -559,7 +559,7 @@ Result<CalibrationResult> fit(const PreparedData& data, const CalibrationOptions
     res.parameter_names = parameter_names(se_gauge);
     for (size_t i = 0; i < res.parameter_names.size(); ++i)
         res.parameter_states.push_back(
-            free_parameters.empty() || free_parameters[i] ? ParameterState::fitted : ParameterState::held);
+            free_parameters.empty() || free_parameters[i] ? ParameterState::kFitted : ParameterState::kHeld);
 
     for (const StaticInterval& iv : data.analysis.intervals) {
         IntervalResidual r;
@@ -609,7 +609,7 @@ CoefficientsFile to_coefficients_file(const CalibrationResult& fit, const Sensor
     file.residual_g = fit.rms;
     file.samples = fit.static_samples;
     file.poses = fit.poses > 0 ? fit.poses : poses_if_unknown;
-    file.units = std::string(units_name(fit.units == Units::unknown ? Units::counts : fit.units));
+    file.units = std::string(units_name(fit.units == Units::kUnknown ? Units::kCounts : fit.units));
     file.coefficients = fit.coefficients;
     return file;
 }

@@ -20,22 +20,22 @@
 
 namespace acceld::calib {
 
-enum class Method { six_position, pso, pso12, automatic };
+enum class Method { kSixPosition, kPso, kPso12, kAutomatic };
 std::string_view method_name(Method method); // "six-position", "pso", "pso12", "auto"
 std::optional<Method> parse_method(std::string_view name);
 
 // What the optimisers fit on. Both give the same optimum up to noise; means are far faster.
-enum class FitData { interval_means, static_samples };
+enum class FitData { kIntervalMeans, kStaticSamples };
 
 // Error code of a refusal: the data cannot support a fit (sysexits' EX_DATAERR, 65, at the command line).
 inline constexpr int kRefused = EDOM;
 
 struct CalibrationOptions {
-    Method method = Method::automatic;
+    Method method = Method::kAutomatic;
     uint64_t seed = 1;
     StaticDetectionOptions detection;
     PsoOptions pso;
-    FitData pso_fit_data = FitData::interval_means;
+    FitData pso_fit_data = FitData::kIntervalMeans;
     double face_tolerance_deg = 15.0; // how far an interval may lie from a face axis and count as that face
     double distinct_pose_deg = 10.0; // poses closer than this count as one
     size_t min_poses = 9; // the 9-parameter fit (pso, pso12; auto fits all nine from here up)
@@ -66,11 +66,11 @@ struct IntervalResidual {
     double std_magnitude = 0; // std of |g| within the interval, g
 };
 
-enum class ParameterState { fitted, held, undetermined };
+enum class ParameterState { kFitted, kHeld, kUndetermined };
 std::string_view parameter_state_name(ParameterState state); // "fitted", "held", "undetermined"
 
 struct CalibrationResult {
-    Method method = Method::automatic;
+    Method method = Method::kAutomatic;
     Coefficients coefficients;
     double fitness = 0; // O(p) over every static sample, g^2
     double rms = 0; // RMS of |g| - 1 over every static sample, g (= sqrt(fitness))
@@ -96,7 +96,7 @@ struct CalibrationResult {
     size_t poses = 0; // distinct still orientations
     int faces_found = 0; // of the six
     bool rotation_aligned = false; // K rotated onto the box frame (faces or level pose)
-    Units units = Units::unknown; // the recording's, given or inferred
+    Units units = Units::kUnknown; // the recording's, given or inferred
     double raw_per_g = 0; // raw units per g (1 / mean scale of K)
     double detection_threshold = 0;
     size_t detection_window = 0;
@@ -116,7 +116,7 @@ struct PreparedData {
     std::array<std::optional<size_t>, 6> faces {};
     bool faces_known = false;
     size_t poses = 0;
-    Units units = Units::unknown;
+    Units units = Units::kUnknown;
     Vec3 raw_offset = Vec3::Zero();
     double nominal_per_g = 1;
     std::vector<std::string> warnings;

@@ -22,7 +22,7 @@ double jacobian_row(Gauge gauge, const Coefficients& c, const Vec3& h, VecX& row
     const double n = g.norm();
     const Vec3 u = n > 0 ? Vec3(g / n) : Vec3::Zero();
     row.head<3>() = -(c.K.transpose() * u);
-    if (gauge == Gauge::symmetric) {
+    if (gauge == Gauge::kSymmetric) {
         row(3) = u(0) * d(0);
         row(4) = u(1) * d(1);
         row(5) = u(2) * d(2);

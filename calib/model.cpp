@@ -13,7 +13,7 @@ Coefficients from_parameters(Gauge gauge, std::span<const double> p)
 {
     Coefficients c;
     c.b = Vec3(p[0], p[1], p[2]);
-    if (gauge == Gauge::symmetric) {
+    if (gauge == Gauge::kSymmetric) {
         c.K << p[3], p[6], p[7], p[6], p[4], p[8], p[7], p[8], p[5];
     } else {
         for (int r = 0; r < 3; ++r)
@@ -26,7 +26,7 @@ Coefficients from_parameters(Gauge gauge, std::span<const double> p)
 std::vector<double> to_parameters(Gauge gauge, const Coefficients& c)
 {
     std::vector<double> p { c.b.x(), c.b.y(), c.b.z() };
-    if (gauge == Gauge::symmetric) {
+    if (gauge == Gauge::kSymmetric) {
         // Polar factor: the symmetric positive definite P with K^T K = P^2.
         Eigen::SelfAdjointEigenSolver<Mat3> eig(c.K.transpose() * c.K);
         const Mat3 P = eig.eigenvectors() * eig.eigenvalues().cwiseSqrt().asDiagonal()
@@ -42,7 +42,7 @@ std::vector<double> to_parameters(Gauge gauge, const Coefficients& c)
 
 std::vector<const char*> parameter_names(Gauge gauge)
 {
-    if (gauge == Gauge::symmetric)
+    if (gauge == Gauge::kSymmetric)
         return { "b_x", "b_y", "b_z", "K_00", "K_11", "K_22", "K_01", "K_02", "K_12" };
     return { "b_x", "b_y", "b_z", "K_00", "K_01", "K_02", "K_10", "K_11", "K_12", "K_20", "K_21", "K_22" };
 }
@@ -158,7 +158,7 @@ Bounds search_bounds(Gauge gauge, const InitialEstimate& estimate)
         double half = 0;
         if (i < 3)
             half = 0.25 * r;
-        else if (gauge == Gauge::symmetric)
+        else if (gauge == Gauge::kSymmetric)
             half = i < 6 ? 0.25 * s : 0.15 * s;
         else
             half = (i - 3) % 4 == 0 ? 0.25 * s : 0.15 * s;

@@ -22,10 +22,10 @@ struct Coefficients {
 // How K is parameterised. `symmetric`: K = K^T, 6 + 3 = 9 parameters, the rotation gauge fixed to the
 // polar factor (no rotation relative to the sensor axes). `full`: the paper's 12 parameters, of which
 // the fitness determines only 9 (any rotation R K scores the same).
-enum class Gauge { symmetric, full };
+enum class Gauge { kSymmetric, kFull };
 constexpr int parameter_count(Gauge gauge)
 {
-    return gauge == Gauge::symmetric ? 9 : 12;
+    return gauge == Gauge::kSymmetric ? 9 : 12;
 }
 
 // Layout: symmetric [b0 b1 b2 K00 K11 K22 K01 K02 K12]; full [b0 b1 b2 K00 K01 K02 K10 ... K22].

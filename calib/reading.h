@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The reading: raw counts from the sensor to calibrated g in the device frame, and the tilt of that
 // vector. The daemon, the simulator and the tests all go through these functions, so there is one tilt
 // formula and one definition of the sensor a calibration belongs to.

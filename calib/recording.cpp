@@ -162,13 +162,13 @@ Error line_error(std::string_view source, size_t line_no, const std::string& wha
 std::string_view units_name(Units units)
 {
     switch (units) {
-    case Units::counts:
+    case Units::kCounts:
         return "counts";
-    case Units::g:
+    case Units::kG:
         return "g";
-    case Units::m_per_s2:
+    case Units::kMetresPerS2:
         return "m/s^2";
-    case Units::unknown:
+    case Units::kUnknown:
         break;
     }
     return "unknown";
@@ -178,12 +178,12 @@ Units parse_units(std::string_view text)
 {
     const std::string u = lower(trim(text));
     if (u == "counts" || u == "count" || u == "lsb" || u == "raw" || u == "adc")
-        return Units::counts;
+        return Units::kCounts;
     if (u == "g")
-        return Units::g;
+        return Units::kG;
     if (u == "m/s^2" || u == "m/s2" || u == "mps2" || u == "m/s/s" || u == "ms-2" || u == "m s^-2")
-        return Units::m_per_s2;
-    return Units::unknown;
+        return Units::kMetresPerS2;
+    return Units::kUnknown;
 }
 
 Result<Recording> parse_recording(std::string_view text, std::string_view source)

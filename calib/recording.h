@@ -13,7 +13,7 @@
 namespace acceld::calib {
 
 // What one unit of the recorded values is. Only a hint: the fit learns the scale from the data.
-enum class Units { unknown, counts, g, m_per_s2 };
+enum class Units { kUnknown, kCounts, kG, kMetresPerS2 };
 
 std::string_view units_name(Units units);
 // Parses "counts", "lsb", "g", "m/s^2", "m/s2", "mps2" (case-insensitive); unknown otherwise.
@@ -31,7 +31,7 @@ struct Recording {
     std::string source; // file name, for messages
     std::vector<double> t; // seconds; empty when the file has no time column
     std::vector<Eigen::Vector3d> h; // raw values, one per sample, in the file's units
-    Units units = Units::unknown; // from the header ("ax (g)") or the caller
+    Units units = Units::kUnknown; // from the header ("ax (g)") or the caller
     std::vector<KnownPose> known_poses; // empty for a file: then detection finds the poses
     size_t size() const { return h.size(); }
     bool has_time() const { return !t.empty(); }

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See exit_codes.h.
 #include "cli/exit_codes.h"
 

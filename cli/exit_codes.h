@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // accelctl's exit statuses (sysexits.h's values) and how daemon errors map onto them.
 #pragma once
 

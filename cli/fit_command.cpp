@@ -62,9 +62,9 @@ nlohmann::json result_json(const calib::CalibrationResult& r)
     nlohmann::json states = nlohmann::json::object();
     for (size_t i = 0; i < r.standard_errors.size() && i < r.parameter_names.size(); ++i) {
         const auto state
-            = i < r.parameter_states.size() ? r.parameter_states[i] : calib::ParameterState::fitted;
+            = i < r.parameter_states.size() ? r.parameter_states[i] : calib::ParameterState::kFitted;
         states[r.parameter_names[i]] = calib::parameter_state_name(state);
-        if (state == calib::ParameterState::fitted)
+        if (state == calib::ParameterState::kFitted)
             se[r.parameter_names[i]] = r.standard_errors[i];
     }
     j["standard_errors"] = se;
@@ -111,7 +111,7 @@ void print_summary(const calib::PreparedData& data, const calib::CalibrationResu
         r.mag_std_before, r.mag_std_after, r.rms, r.fitness);
     std::printf("standard errors (Jacobian rank %d of %d):", r.jacobian_rank, r.parameters);
     for (size_t i = 0; i < r.standard_errors.size() && i < r.parameter_names.size(); ++i) {
-        if (i < r.parameter_states.size() && r.parameter_states[i] != calib::ParameterState::fitted)
+        if (i < r.parameter_states.size() && r.parameter_states[i] != calib::ParameterState::kFitted)
             std::printf(" %s %s", r.parameter_names[i],
                 std::string(calib::parameter_state_name(r.parameter_states[i])).c_str());
         else
@@ -160,7 +160,7 @@ void print_comparison(const std::vector<std::pair<calib::Method, Result<calib::C
         std::string held;
         for (size_t i = 0; i < result->parameter_names.size() && i < result->standard_errors.size(); ++i) {
             if (i < result->parameter_states.size()
-                && result->parameter_states[i] != calib::ParameterState::fitted)
+                && result->parameter_states[i] != calib::ParameterState::kFitted)
                 held += std::string(held.empty() ? "" : ", ") + result->parameter_names[i];
             else
                 std::printf(" %s %.2g", result->parameter_names[i], result->standard_errors[i]);
@@ -185,7 +185,7 @@ int run_fit(const FitArgs& args)
     }
     if (!args.units.empty()) {
         const calib::Units u = calib::parse_units(args.units);
-        if (u == calib::Units::unknown) {
+        if (u == calib::Units::kUnknown) {
             std::fprintf(
                 stderr, "accelctl fit: --units: \"%s\" is not counts, g or m/s^2\n", args.units.c_str());
             return kExitUsage;
@@ -211,8 +211,8 @@ int run_fit(const FitArgs& args)
 
     std::vector<std::pair<calib::Method, Result<calib::CalibrationResult>>> rows;
     const std::vector<calib::Method> methods = args.compare
-        ? std::vector<calib::Method> { calib::Method::six_position, calib::Method::pso, calib::Method::pso12,
-              calib::Method::automatic }
+        ? std::vector<calib::Method> { calib::Method::kSixPosition, calib::Method::kPso, calib::Method::kPso12,
+              calib::Method::kAutomatic }
         : std::vector<calib::Method> { *method };
     for (calib::Method m : methods) {
         options.method = m;

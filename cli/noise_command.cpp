@@ -106,7 +106,7 @@ int record_from_daemon(const NoiseArgs& args, const ClientOptions& client, calib
     if (auto st = conn->send({ { "cmd", "watch" }, { "raw", true } }); !st)
         return fail_io(st.error());
     rec.source = "acceld " + path;
-    rec.units = calib::Units::counts;
+    rec.units = calib::Units::kCounts;
     const bool tty = ::isatty(STDERR_FILENO) != 0;
     uint64_t gaps = 0, dropped = 0;
     double first = NAN, last_shown = -1;
@@ -170,7 +170,7 @@ int run_noise(const NoiseArgs& args, const ClientOptions& client)
         rec = std::move(loaded.value());
         if (!args.units.empty()) {
             const calib::Units u = calib::parse_units(args.units);
-            if (u == calib::Units::unknown) {
+            if (u == calib::Units::kUnknown) {
                 std::fprintf(stderr, "accelctl noise: --units: \"%s\" is not counts, g or m/s^2\n",
                     args.units.c_str());
                 return kExitUsage;

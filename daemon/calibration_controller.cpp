@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See calibration_controller.h.
 #include "daemon/calibration_controller.h"
 

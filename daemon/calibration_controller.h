@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The calibration lifecycle of the daemon: one session at a time, owned by the client that asked for
 // it. An explicit state (below) says what runs; each event (a request, a sample, the fit's end, the
 // owner leaving) is one switch over it. The controller owns the session (the pose sequencing), the fit

@@ -347,7 +347,7 @@ calib::Recording session_recording(const std::vector<CapturedPose>& poses, int r
 {
     calib::Recording rec;
     rec.source = "calibration session";
-    rec.units = calib::Units::counts;
+    rec.units = calib::Units::kCounts;
     const double period = 1.0 / std::max(1, rate_hz);
     // The session knows which pose each capture is: the fit takes the captures as they are and names the
     // faces from what was asked for, instead of detecting and recognising them again.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # acceld_protocol: the wire (docs/PROTOCOL.md). Every object a client or the daemon sends is parsed or
 # written here, one writer per object class; and the client's side of the socket. No server, no
 # libsystemd: accelctl and any bridge link it alone.

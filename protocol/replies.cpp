@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // See replies.h. Every object is an nlohmann::json object (keys sorted on output), so the order in which
 // fields are set here never shows on the wire.
 #include "protocol/replies.h"

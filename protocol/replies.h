@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The daemon's replies other than SAMPLE, ERROR and VERSION (protocol/protocol.h): WATCH, FAULT,
 // PROGRESS, CALIBRATION and STATUS, each built by one function here from plain values, so that the
 // daemon decides what to say and this file alone decides how it looks on the wire.

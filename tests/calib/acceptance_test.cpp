@@ -144,11 +144,11 @@ TEST(Acceptance, PsoReachesTheOptimumFitnessForAtLeast99Of100Seeds)
 {
     const Scenario s = make_scenario(7);
     CalibrationOptions options;
-    options.method = Method::pso;
+    options.method = Method::kPso;
     auto data = prepare(s.calibration, options);
     ASSERT_TRUE(data.ok()) << data.error().message();
     // The optimum of the paper's fitness over every static sample, by LM from the truth.
-    const PolishResult optimum = polish_levenberg_marquardt(data->static_samples, Gauge::symmetric, s.truth);
+    const PolishResult optimum = polish_levenberg_marquardt(data->static_samples, Gauge::kSymmetric, s.truth);
     int good = 0;
     double worst = 0;
     for (uint64_t seed = 1; seed <= 100; ++seed) {
@@ -179,7 +179,7 @@ TEST(Acceptance, ComparisonTableOnSimulatedData)
     Coefficients raw;
     raw.K = Mat3::Identity() / 256.0;
     rows.push_back({ "raw (256 LSB/g)", raw });
-    for (Method m : { Method::six_position, Method::pso, Method::pso12, Method::automatic }) {
+    for (Method m : { Method::kSixPosition, Method::kPso, Method::kPso12, Method::kAutomatic }) {
         options.method = m;
         auto r = fit(data.value(), options);
         ASSERT_TRUE(r.ok()) << r.error().message();

@@ -19,7 +19,7 @@ Recording noisy_still(double rate_hz, double seconds, double density, double wal
 {
     Recording rec;
     rec.source = "generated";
-    rec.units = Units::g;
+    rec.units = Units::kG;
     const auto n = static_cast<size_t>(rate_hz * seconds);
     rec.t.reserve(n);
     rec.h.reserve(n);
@@ -78,7 +78,7 @@ TEST(NoiseFigures, RecoversDensityAndRandomWalkFromAnHourAt100Hz)
     auto a = analyse_noise(rec, {});
     ASSERT_TRUE(a.ok()) << a.error().message();
     EXPECT_NEAR(a->rate_hz, 100.0, 1e-6);
-    EXPECT_EQ(a->units, Units::g);
+    EXPECT_EQ(a->units, Units::kG);
     for (size_t k = 0; k < 3; ++k) {
         const AxisNoise& ax = a->axes[k];
         ASSERT_TRUE(ax.noise_density.value) << "axis " << k;
@@ -126,7 +126,7 @@ TEST(NoiseFigures, ReadsTheSimulatorsDatasheetNoiseInCounts)
     }
     auto a = analyse_noise(rec, {});
     ASSERT_TRUE(a.ok()) << a.error().message();
-    EXPECT_EQ(a->units, Units::counts);
+    EXPECT_EQ(a->units, Units::kCounts);
     EXPECT_DOUBLE_EQ(a->units_per_g, 256.0);
     // 0.75, 0.75, 1.1 LSB at 100 Hz: sigma / sqrt(rate) per axis, plus the rounding's 1/sqrt(12) LSB.
     const Vec3 lsb = sim::ErrorModel::datasheet_noise_lsb();

@@ -27,7 +27,7 @@ Fed feed(CalibrationHealth& health, const std::vector<sim::RecordedSample>& samp
     const Vec3 b = model.true_b();
     for (const auto& s : samples) {
         if (auto c = health.add(t0 + s.t_s, K * (s.counts - b))) {
-            if (c->to == HealthVerdict::drifted && !out.first_drifted_s)
+            if (c->to == HealthVerdict::kDrifted && !out.first_drifted_s)
                 out.first_drifted_s = t0 + s.t_s;
             out.changes.push_back(*c);
         }
@@ -61,13 +61,13 @@ TEST(CalibrationHealth, AStableSensorNeverDriftsThroughAnHourOfUse)
     const auto samples = sim::record(motion, model, 100.0, 3600.0, 5);
     CalibrationHealth health;
     health.start(fit_residual(model, 100.0), 0.0);
-    EXPECT_EQ(health.report().verdict, HealthVerdict::unknown);
+    EXPECT_EQ(health.report().verdict, HealthVerdict::kUnknown);
     const Fed fed = feed(health, samples, model);
     EXPECT_FALSE(fed.first_drifted_s) << "drifted at t = " << *fed.first_drifted_s;
     const HealthReport r = health.report();
-    EXPECT_EQ(r.verdict, HealthVerdict::ok);
+    EXPECT_EQ(r.verdict, HealthVerdict::kOk);
     ASSERT_EQ(fed.changes.size(), 1u); // unknown -> ok, once
-    EXPECT_EQ(fed.changes[0].from, HealthVerdict::unknown);
+    EXPECT_EQ(fed.changes[0].from, HealthVerdict::kUnknown);
     EXPECT_GT(r.still_s, 3000.0);
     EXPECT_LT(r.still_s, 3600.0);
     EXPECT_GE(r.orientations, 20);
@@ -90,20 +90,20 @@ TEST(CalibrationHealth, ADriftOf20mgAlongGravityIsFoundWithinTwoMinutesOfStillTi
     EXPECT_GT(*fed.first_drifted_s, 600.0);
     EXPECT_LE(*fed.first_drifted_s, 600.0 + 120.0);
     const HealthReport r = health.report();
-    EXPECT_EQ(r.verdict, HealthVerdict::drifted);
+    EXPECT_EQ(r.verdict, HealthVerdict::kDrifted);
     ASSERT_TRUE(r.residual_g);
     EXPECT_NEAR(*r.residual_g, 0.02, 0.002);
     EXPECT_DOUBLE_EQ(r.since_s, fed.changes.back().report.since_s);
     EXPECT_LE(r.since_s, 720.0);
     // Logged once: unknown -> ok, then ok -> drifted.
     ASSERT_EQ(fed.changes.size(), 2u);
-    EXPECT_EQ(fed.changes[1].from, HealthVerdict::ok);
+    EXPECT_EQ(fed.changes[1].from, HealthVerdict::kOk);
 
     // The offset comes back (the part cooled down): ok again.
     const auto after = sim::record(sim::StillMotion(), model, 100.0, 120.0, 9);
     const Fed back = feed(health, after, model, 901.0);
     ASSERT_EQ(back.changes.size(), 1u);
-    EXPECT_EQ(back.changes[0].to, HealthVerdict::ok);
+    EXPECT_EQ(back.changes[0].to, HealthVerdict::kOk);
 }
 
 TEST(CalibrationHealth, ADriftAcrossGravityLeavesTheMagnitudeAndIsNotSeen)
@@ -117,7 +117,7 @@ TEST(CalibrationHealth, ADriftAcrossGravityLeavesTheMagnitudeAndIsNotSeen)
     health.start(fit_residual(model, 100.0), 0.0);
     const Fed fed = feed(health, samples, model);
     EXPECT_FALSE(fed.first_drifted_s);
-    EXPECT_EQ(health.report().verdict, HealthVerdict::ok);
+    EXPECT_EQ(health.report().verdict, HealthVerdict::kOk);
     EXPECT_EQ(health.report().orientations, 1);
 }
 
@@ -129,7 +129,7 @@ TEST(CalibrationHealth, AMovingDeviceGivesNoVerdict)
     health.start(0.004, 0.0);
     const Fed fed = feed(health, samples, model);
     EXPECT_TRUE(fed.changes.empty());
-    EXPECT_EQ(health.report().verdict, HealthVerdict::unknown);
+    EXPECT_EQ(health.report().verdict, HealthVerdict::kUnknown);
     EXPECT_EQ(health.report().still_s, 0.0);
     EXPECT_FALSE(health.report().residual_g);
 }
@@ -143,9 +143,9 @@ TEST(CalibrationHealth, WithoutACalibrationSamplesAreIgnored)
     EXPECT_EQ(health.report().still_s, 0.0);
     health.start(0.004, 0.0);
     feed(health, samples, model);
-    EXPECT_EQ(health.report().verdict, HealthVerdict::ok);
+    EXPECT_EQ(health.report().verdict, HealthVerdict::kOk);
     health.stop();
-    EXPECT_EQ(health.report().verdict, HealthVerdict::unknown);
+    EXPECT_EQ(health.report().verdict, HealthVerdict::kUnknown);
     EXPECT_FALSE(health.running());
 }
 

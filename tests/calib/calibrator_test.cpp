@@ -25,7 +25,7 @@ TEST(Calibrator, AutoRecoversTheTrueCoefficientsIncludingRotation)
     o.seed = 5;
     auto r = calibrate(rec, o);
     ASSERT_TRUE(r.ok()) << r.error().message();
-    EXPECT_EQ(r->method, Method::automatic);
+    EXPECT_EQ(r->method, Method::kAutomatic);
     EXPECT_TRUE(r->rotation_aligned);
     EXPECT_EQ(r->faces_found, 6);
     EXPECT_EQ(r->poses, 18u);
@@ -36,7 +36,7 @@ TEST(Calibrator, AutoRecoversTheTrueCoefficientsIncludingRotation)
     EXPECT_LT(r->mag_std_after, 0.005);
     EXPECT_GT(r->mag_std_before, 0.02);
     EXPECT_NEAR(r->rms, std::sqrt(r->fitness), 1e-15);
-    EXPECT_EQ(r->units, Units::counts);
+    EXPECT_EQ(r->units, Units::kCounts);
     EXPECT_NEAR(r->raw_per_g, 256, 15);
     EXPECT_EQ(r->seed, 5u);
     ASSERT_EQ(r->standard_errors.size(), 9u);
@@ -58,7 +58,7 @@ TEST(Calibrator, PsoMatchesTheTruthInMagnitudeAndIsDeterministic)
     const auto truth = testing::example_truth();
     const auto rec = testing::synthetic_recording(truth, testing::box_poses(18), 0.75, 10);
     CalibrationOptions o;
-    o.method = Method::pso;
+    o.method = Method::kPso;
     o.seed = 17;
     auto a = calibrate(rec, o);
     auto b = calibrate(rec, o);
@@ -82,7 +82,7 @@ TEST(Calibrator, Pso12FitsMagnitudeAndReportsRank9Of12)
     const auto truth = testing::example_truth();
     const auto rec = testing::synthetic_recording(truth, testing::box_poses(14), 0.75, 11);
     CalibrationOptions o;
-    o.method = Method::pso12;
+    o.method = Method::kPso12;
     auto r = calibrate(rec, o);
     ASSERT_TRUE(r.ok()) << r.error().message();
     EXPECT_EQ(r->parameters, 12);
@@ -99,7 +99,7 @@ TEST(Calibrator, WorksInGAndInMetresPerSecondSquared)
         const auto rec = testing::synthetic_recording(t, testing::box_poses(18), 0.003 * unit, 12);
         auto r = calibrate(rec, {});
         ASSERT_TRUE(r.ok()) << r.error().message();
-        EXPECT_EQ(r->units, unit == 1.0 ? Units::g : Units::m_per_s2);
+        EXPECT_EQ(r->units, unit == 1.0 ? Units::kG : Units::kMetresPerS2);
         EXPECT_LT(relative_k_error(r->coefficients.K, t.K()), 1e-3);
         EXPECT_NEAR(r->mag_mean_after, 1.0, 1e-4);
     }
@@ -148,7 +148,7 @@ TEST(Calibrator, RefusesTooFewDistinctPoses)
         std::string::npos);
     // The 9-parameter swarm needs nine; it says that auto fits from six.
     CalibrationOptions pso;
-    pso.method = Method::pso;
+    pso.method = Method::kPso;
     auto p = calibrate(testing::synthetic_recording(truth, testing::box_poses(8), 0.75, 15), pso);
     ASSERT_FALSE(p.ok());
     EXPECT_NE(p.error().message().find(
@@ -166,8 +166,8 @@ TEST(Calibrator, AutoFromSixToEightPosesFitsWhatTheyDetermineAndSaysWhatIsHeld)
         ASSERT_TRUE(r.ok()) << r.error().message();
         size_t fitted = 0, held = 0;
         for (ParameterState s : r->parameter_states) {
-            fitted += s == ParameterState::fitted ? 1 : 0;
-            held += s == ParameterState::held ? 1 : 0;
+            fitted += s == ParameterState::kFitted ? 1 : 0;
+            held += s == ParameterState::kHeld ? 1 : 0;
         }
         EXPECT_EQ(fitted + held, 9u);
         EXPECT_LE(fitted, n); // never more parameters than poses
@@ -176,7 +176,7 @@ TEST(Calibrator, AutoFromSixToEightPosesFitsWhatTheyDetermineAndSaysWhatIsHeld)
         EXPECT_NE(std::find(r->warnings.begin(), r->warnings.end(), r->held_reason), r->warnings.end());
         EXPECT_TRUE(r->rotation_aligned);
         for (size_t i = 0; i < 9; ++i)
-            if (r->parameter_states[i] == ParameterState::held)
+            if (r->parameter_states[i] == ParameterState::kHeld)
                 EXPECT_EQ(r->standard_errors[i], 0.0);
             else
                 EXPECT_GT(r->standard_errors[i], 0.0);
@@ -259,7 +259,7 @@ TEST(Calibrator, PosesThatLeaveACrossTermUndeterminedAreRefusedOrWarned)
 
 TEST(Calibrator, MethodNamesRoundTrip)
 {
-    for (Method m : { Method::six_position, Method::pso, Method::pso12, Method::automatic })
+    for (Method m : { Method::kSixPosition, Method::kPso, Method::kPso12, Method::kAutomatic })
         EXPECT_EQ(parse_method(method_name(m)), m);
     EXPECT_FALSE(parse_method("magic").has_value());
 }
@@ -269,11 +269,11 @@ TEST(Calibrator, MeansAndAllSamplesGiveTheSameOptimum)
     const auto truth = testing::example_truth();
     const auto rec = testing::synthetic_recording(truth, testing::box_poses(18), 0.75, 18);
     CalibrationOptions o;
-    o.method = Method::pso;
+    o.method = Method::kPso;
     auto data = prepare(rec, o);
     ASSERT_TRUE(data.ok());
     auto means = fit(data.value(), o);
-    o.pso_fit_data = FitData::static_samples;
+    o.pso_fit_data = FitData::kStaticSamples;
     auto samples = fit(data.value(), o);
     ASSERT_TRUE(means.ok());
     ASSERT_TRUE(samples.ok());

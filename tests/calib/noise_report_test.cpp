@@ -14,7 +14,7 @@ NoiseAnalysis analysed(double density, double seconds)
 {
     Recording rec;
     rec.source = "still.csv";
-    rec.units = Units::g;
+    rec.units = Units::kG;
     std::mt19937_64 rng(4);
     std::normal_distribution<double> n01(0.0, 1.0);
     const double sigma = density * std::sqrt(100.0);

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The reading (counts to calibrated g in the device frame, and its tilt) and the fit-to-file conversion
 // shared by the daemon and `accelctl fit --output`.
 #include <cmath>
@@ -47,11 +48,11 @@ TEST(Reading, CoefficientsThenMountMatrix)
 TEST(FitToFile, TakesTheFitAndTheSensor)
 {
     CalibrationResult fit;
-    fit.method = Method::pso;
+    fit.method = Method::kPso;
     fit.rms = 0.004;
     fit.static_samples = 1200;
     fit.poses = 0;
-    fit.units = Units::unknown;
+    fit.units = Units::kUnknown;
     fit.coefficients.K = Eigen::Matrix3d::Identity() / 256.0;
     SensorIdentity sensor;
     sensor.bus = "/dev/i2c-3";
@@ -68,7 +69,7 @@ TEST(FitToFile, TakesTheFitAndTheSensor)
     EXPECT_EQ(f.poses, 9u); // the fit found none: the caller's count
     EXPECT_EQ(f.units, "counts");
     fit.poses = 14;
-    fit.units = Units::g;
+    fit.units = Units::kG;
     const CoefficientsFile g = to_coefficients_file(fit, sensor, 0, 9);
     EXPECT_EQ(g.poses, 14u);
     EXPECT_EQ(g.units, "g");

@@ -24,7 +24,7 @@ TEST(Recording, ParsesAxStyleNamesWithoutTimeAndReadsTheUnit)
     auto r = parse_recording("ax (g),ay (g),az (g)\r\n-0.02,0.1,0.99\r\n0,0,1\r\n", "b.csv");
     ASSERT_TRUE(r.ok()) << r.error().message();
     EXPECT_FALSE(r->has_time());
-    EXPECT_EQ(r->units, Units::g);
+    EXPECT_EQ(r->units, Units::kG);
     EXPECT_DOUBLE_EQ(r->h[0].x(), -0.02);
     auto s = parse_recording("time;acc_x;acc_y;acc_z\n1;+1e2;2.5E-1;-3\n", "c.csv");
     ASSERT_TRUE(s.ok()) << s.error().message();
@@ -157,10 +157,10 @@ TEST(Recording, LoadsTheRealRecordings)
 
 TEST(Recording, UnitsNamesRoundTrip)
 {
-    for (Units u : { Units::counts, Units::g, Units::m_per_s2 })
+    for (Units u : { Units::kCounts, Units::kG, Units::kMetresPerS2 })
         EXPECT_EQ(parse_units(units_name(u)), u);
-    EXPECT_EQ(parse_units("LSB"), Units::counts);
-    EXPECT_EQ(parse_units("furlongs"), Units::unknown);
+    EXPECT_EQ(parse_units("LSB"), Units::kCounts);
+    EXPECT_EQ(parse_units("furlongs"), Units::kUnknown);
 }
 
 } // namespace

@@ -45,7 +45,7 @@ TEST(SixPoseAcceptance, AutoOnHandPlacedFacesReachesTheOptimumAndTiltsNoWorseTha
     int case_index = 0, better = 0;
     for (const double placement : { 1.0, 3.0, 5.0 }) {
         for (const double rate : { 5.0, 40.0, 200.0 }) {
-            for (const Units units : { Units::counts, Units::g, Units::m_per_s2 }) {
+            for (const Units units : { Units::kCounts, Units::kG, Units::kMetresPerS2 }) {
                 const uint64_t seed = 100 + static_cast<uint64_t>(case_index++);
                 const sim::ErrorModel model = sim::ErrorModel::paper_like(seed);
                 sim::PoseSequence::Options o;
@@ -62,7 +62,7 @@ TEST(SixPoseAcceptance, AutoOnHandPlacedFacesReachesTheOptimumAndTiltsNoWorseTha
                 ASSERT_TRUE(data.ok()) << data.error().message();
                 auto automatic = fit(data.value(), options);
                 ASSERT_TRUE(automatic.ok()) << automatic.error().message();
-                options.method = Method::six_position;
+                options.method = Method::kSixPosition;
                 auto six = fit(data.value(), options);
                 ASSERT_TRUE(six.ok()) << six.error().message();
 
@@ -72,7 +72,7 @@ TEST(SixPoseAcceptance, AutoOnHandPlacedFacesReachesTheOptimumAndTiltsNoWorseTha
                 truth.K = model.true_K() / unit;
                 truth.b = model.true_b() * unit;
                 const PolishResult optimum
-                    = polish_levenberg_marquardt(data->static_samples, Gauge::symmetric, truth);
+                    = polish_levenberg_marquardt(data->static_samples, Gauge::kSymmetric, truth);
                 const double floor = magnitude_stats(data->static_samples, optimum.coefficients).std;
                 const double ratio = automatic->mag_std_after / floor;
                 const double six_ratio = six->mag_std_after / floor;
@@ -89,7 +89,7 @@ TEST(SixPoseAcceptance, AutoOnHandPlacedFacesReachesTheOptimumAndTiltsNoWorseTha
                 const TiltRms s = sweep_tilt(sweeps, in_counts(six->coefficients));
                 int held = 0;
                 for (ParameterState p : automatic->parameter_states)
-                    held += p == ParameterState::held ? 1 : 0;
+                    held += p == ParameterState::kHeld ? 1 : 0;
                 std::printf(
                     "| %.0f | %.0f | %s | %.5f / %.5f | %.4f | %.3f | %.3f / %.3f | %.3f / %.3f | %d |\n",
                     placement, rate, std::string(units_name(units)).c_str(), automatic->mag_std_after, floor,

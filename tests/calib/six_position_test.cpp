@@ -50,7 +50,7 @@ TEST(SixPosition, MethodOnANoiseFreeRecordingEqualsTheClosedForm)
     const auto truth = testing::example_truth();
     const auto rec = testing::synthetic_recording(truth, testing::six_faces(), 0.0, 1);
     CalibrationOptions o;
-    o.method = Method::six_position;
+    o.method = Method::kSixPosition;
     o.detection.window_samples = 50;
     auto r = calibrate(rec, o);
     ASSERT_TRUE(r.ok()) << r.error().message();
@@ -80,7 +80,7 @@ TEST(SixPosition, RefusesWithoutTheSixFaces)
     poses.pop_back(); // no +z
     const auto rec = testing::synthetic_recording(truth, poses, 1.0, 2);
     CalibrationOptions o;
-    o.method = Method::six_position;
+    o.method = Method::kSixPosition;
     auto r = calibrate(rec, o);
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code(), kRefused);

@@ -115,7 +115,7 @@ TEST(StaticDetector, FindsEveryHoldAndNamesEveryFaceAcrossRatesNoiseAndUnits)
     int case_index = 0;
     for (const double rate : { 1.0, 5.0, 40.0, 200.0, 3200.0 }) {
         for (const double noise : { 0.0005, 0.002, 0.006 }) {
-            for (const Units units : { Units::counts, Units::g, Units::m_per_s2 }) {
+            for (const Units units : { Units::kCounts, Units::kG, Units::kMetresPerS2 }) {
                 const uint64_t seed = 300 + static_cast<uint64_t>(case_index++);
                 sim::PoseSequence::Options o;
                 o.hold_s = 3.0;
@@ -142,7 +142,7 @@ TEST(StaticDetector, FindsEveryHoldAndNamesEveryFaceAcrossRatesNoiseAndUnits)
                     const Vec3 expected = model.apply(truth) * (s.per_g / model.scale.mean());
                     const double error_g = (iv.mean - expected).norm() / s.per_g;
                     // Rounding to whole counts under sub-step noise biases a mean by up to half a step.
-                    const double rounding = units == Units::counts ? 0.5 * std::sqrt(3.0) / s.per_g : 0.0;
+                    const double rounding = units == Units::kCounts ? 0.5 * std::sqrt(3.0) / s.per_g : 0.0;
                     EXPECT_LE(
                         error_g, 0.001 + rounding + 4 * noise / std::sqrt(static_cast<double>(iv.count)));
                     for (size_t p = 0; p < poses.size(); ++p)

@@ -86,7 +86,7 @@ inline Recording from_sim(const std::vector<sim::RecordedSample>& samples, const
 {
     Recording rec;
     rec.source = source;
-    rec.units = Units::counts;
+    rec.units = Units::kCounts;
     for (const auto& s : samples) {
         rec.t.push_back(s.t_s);
         rec.h.push_back(s.counts);
@@ -123,8 +123,8 @@ inline SampledRecording sample_motion(const sim::Motion& motion, const sim::Erro
     std::mt19937_64 rng(seed);
     std::normal_distribution<double> n01(0.0, 1.0);
     const double counts_per_g = model.scale.mean();
-    const double unit = units == Units::counts ? 1.0
-        : units == Units::g                    ? 1.0 / counts_per_g
+    const double unit = units == Units::kCounts ? 1.0
+        : units == Units::kG                    ? 1.0 / counts_per_g
                                                : 9.80665 / counts_per_g;
     out.per_g = counts_per_g * unit;
     out.rec.source = "simulated";
@@ -135,7 +135,7 @@ inline SampledRecording sample_motion(const sim::Motion& motion, const sim::Erro
         const auto t_ns = static_cast<int64_t>(std::llround(t * 1e9));
         const Vec3 g = motion.specific_force_g(t_ns);
         Vec3 h = model.apply(g) + noise_g * counts_per_g * Vec3(n01(rng), n01(rng), n01(rng));
-        if (units == Units::counts)
+        if (units == Units::kCounts)
             h = h.array().round().matrix();
         out.rec.t.push_back(t);
         out.rec.h.push_back(h * unit);

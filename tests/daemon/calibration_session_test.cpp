@@ -255,7 +255,7 @@ TEST(CalibrationSession, TheSessionFitKeepsAPoseOfAveragedQuantisedCounts)
     const calib::Recording rec = session_recording(poses, 40);
     ASSERT_EQ(rec.size(), 1200u);
     const calib::CalibrationOptions opts
-        = session_fit_options(calib::Method::automatic, 1, 2.5, 256, 512, poses.size());
+        = session_fit_options(calib::Method::kAutomatic, 1, 2.5, 256, 512, poses.size());
 
     // The data does provoke the guess: with the same windows but no clip levels, the pose is lost.
     calib::StaticDetectionOptions guessing = opts.detection;
@@ -297,7 +297,7 @@ TEST(CalibrationSession, TheDefaultTwelvePosesDetermineEveryParameterAndNameTheF
     const calib::Recording rec = session_recording(captured, 40);
     ASSERT_EQ(rec.known_poses.size(), 12u);
     auto result = calib::calibrate(
-        rec, session_fit_options(calib::Method::automatic, 1, 2.5, 256, 4096, captured.size()));
+        rec, session_fit_options(calib::Method::kAutomatic, 1, 2.5, 256, 4096, captured.size()));
     ASSERT_TRUE(result.ok()) << result.error().message();
     EXPECT_EQ(result->faces_found, 6);
     EXPECT_EQ(result->poses, 12u);
@@ -307,7 +307,7 @@ TEST(CalibrationSession, TheDefaultTwelvePosesDetermineEveryParameterAndNameTheF
         EXPECT_EQ(w.find("poorly determined"), std::string::npos) << w;
     ASSERT_EQ(result->standard_errors.size(), 9u);
     for (size_t i = 0; i < 9; ++i) {
-        EXPECT_EQ(result->parameter_states[i], calib::ParameterState::fitted);
+        EXPECT_EQ(result->parameter_states[i], calib::ParameterState::kFitted);
         EXPECT_GT(result->standard_errors[i], 0.0);
     }
     std::printf("default 12 poses: condition %.1f; standard errors", result->parameter_condition);
