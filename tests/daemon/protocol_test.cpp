@@ -111,7 +111,7 @@ TEST(Protocol, RequestObjectRoundTrips)
     watch.cmd = Request::Cmd::kWatch;
     watch.rate_hz = 5;
     watch.raw = true;
-    EXPECT_EQ(request_object(watch).dump(), R"({"cmd":"watch","raw":true,"rate_hz":5.0})");
+    EXPECT_EQ(request_object(watch).dump(), R"({"cmd":"watch","rate_hz":5.0,"raw":true})");
     const Request w = ok(request_object(watch).dump());
     EXPECT_EQ(w.cmd, Request::Cmd::kWatch);
     EXPECT_DOUBLE_EQ(w.rate_hz, 5);
