@@ -9,6 +9,7 @@ set(daemon_sources
     config.cpp
     log.cpp
     sensor_runtime.cpp
+    sensor_source.cpp
     server.cpp)
 add_library(acceld_daemon STATIC ${daemon_sources})
 target_compile_definitions(acceld_daemon PUBLIC ACCELD_VERSION="${PROJECT_VERSION}")

@@ -18,6 +18,7 @@
 #include "daemon/config.h"
 #include "daemon/log.h"
 #include "daemon/sensor_runtime.h"
+#include "daemon/sensor_source.h"
 #include "daemon/server.h"
 
 namespace {
@@ -139,7 +140,15 @@ int main(int argc, char** argv)
     pthread_sigmask(SIG_BLOCK, &mask, nullptr);
     std::signal(SIGPIPE, SIG_IGN);
 
-    auto sensor = SensorRuntime::create(config, RunMode { simulate, replay });
+    // The one place that chooses the real sensor or the simulated one; nothing below asks again.
+    auto source = !replay.empty() ? replayed_sensor(config, replay)
+        : !simulate.empty()       ? simulated_sensor(config, simulate)
+                                  : real_sensor(config);
+    if (!source) {
+        log::error(source.error().message());
+        return source.error().code() == ENOENT ? kExitUnavailable : kExitConfig;
+    }
+    auto sensor = SensorRuntime::create(config, std::move(*source));
     if (!sensor) {
         log::error(sensor.error().message());
         return sensor.error().code() == ENOENT ? kExitUnavailable : kExitConfig;

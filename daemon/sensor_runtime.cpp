@@ -11,72 +11,21 @@
 #include <poll.h>
 #include <sched.h>
 
-#include "calib/recording.h"
-#include "common/unique_fd.h"
 #include "daemon/log.h"
-#include "driver/gpio_interrupt.h"
-#include "driver/i2c_dev_bus.h"
 #include "driver/sampler.h"
-#include "sim/physics.h"
 #include "sim/simulated_adxl345.h"
 
 namespace acceld::daemon {
 
-namespace {
-
-// /dev/i2c-N opened on first use and re-opened after it vanished, so that a bus missing at start
-// (module not loaded yet, adapter unplugged) reads as an absent sensor that keeps being probed.
-class ReopeningBus final : public driver::I2cBus {
-public:
-    explicit ReopeningBus(std::string path)
-        : path_(std::move(path))
-    {
-    }
-
-    Status transfer(uint8_t address, std::span<const uint8_t> tx, std::span<uint8_t> rx) override
-    {
-        if (!bus_) {
-            auto opened = driver::I2cDevBus::open(path_);
-            if (!opened) {
-                if (opened.error().message() != last_open_error_) {
-                    last_open_error_ = opened.error().message();
-                    log::warning(last_open_error_);
-                }
-                return Error(ENODEV, last_open_error_);
-            }
-            bus_ = std::move(*opened);
-            last_open_error_.clear();
-        }
-        Status s = bus_->transfer(address, tx, rx);
-        if (!s && (s.error().code() == ENODEV || s.error().code() == ENXIO))
-            bus_.reset(); // the adapter went away: open it again next time
-        return s;
-    }
-    const std::string& name() const override { return path_; }
-
-private:
-    std::string path_;
-    std::unique_ptr<driver::I2cDevBus> bus_;
-    std::string last_open_error_;
-};
-
-} // namespace
-
 struct SensorRuntime::Impl {
     Config config;
-    RunMode mode;
     MonotonicClock clock;
     std::unique_ptr<RingBuffer<driver::Sample>> ring;
-    std::unique_ptr<driver::I2cBus> bus;
-    sim::SimulatedAdxl345* simulated = nullptr; // owned by `bus` when simulating
-    std::unique_ptr<driver::InterruptSource> own_irq;
-    driver::InterruptSource* irq = nullptr;
+    SensorSource source;
     std::unique_ptr<driver::Sampler> sampler;
     uint64_t seen = 0; // ring position after the last service()
     std::string scheduling = "normal"; // the event loop's, once use_realtime_priority() chose
-    std::shared_ptr<const sim::Motion> replay_motion;
     std::atomic<bool> replay_started { false };
-    std::string source_description;
 };
 
 SensorRuntime::SensorRuntime(std::unique_ptr<Impl> impl)
@@ -86,11 +35,12 @@ SensorRuntime::SensorRuntime(std::unique_ptr<Impl> impl)
 
 SensorRuntime::~SensorRuntime() = default;
 
-Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& config, const RunMode& mode)
+Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& config, SensorSource source)
 {
+    if (!source.bus)
+        return Error(EINVAL, "sensor: no bus");
     auto impl = std::make_unique<Impl>();
     impl->config = config;
-    impl->mode = mode;
     impl->ring = std::make_unique<RingBuffer<driver::Sample>>(config.sensor.ring_capacity);
 
     driver::SamplerConfig sc;
@@ -101,61 +51,13 @@ Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& confi
     sc.pin = config.interrupt.pin == 2 ? driver::InterruptPin::kInt2 : driver::InterruptPin::kInt1;
     if (auto s = driver::Sampler::validate(sc); !s)
         return s.error().with_context("sensor configuration");
-
-    if (!mode.simulate.empty() || !mode.replay.empty()) {
-        sim::SimConfig simc;
-        simc.address = config.sensor.address;
-        simc.seed = config.simulation.seed;
-        if (!mode.replay.empty()) {
-            auto rec = calib::load_recording(mode.replay);
-            if (!rec)
-                return rec.error().with_context("--replay");
-            if (rec->size() == 0)
-                return Error(EINVAL, "--replay " + mode.replay + ": no samples");
-            std::vector<sim::ReplayPoint> points;
-            points.reserve(rec->size());
-            const double period = 1.0 / config.sensor.rate_hz;
-            for (size_t i = 0; i < rec->size(); ++i)
-                points.push_back(
-                    { rec->has_time() ? rec->t[i] : static_cast<double>(i) * period, rec->h[i] });
-            impl->replay_motion = std::make_shared<sim::Replay>(std::move(points));
-            // Until a client watches, the device holds the recording's first value.
-            simc.motion
-                = std::make_shared<sim::Replay>(std::vector<sim::ReplayPoint> { { 0.0, rec->h.front() } });
-            simc.error_model = sim::ErrorModel::ideal();
-            simc.name = "replay " + mode.replay;
-            impl->source_description = "replay of " + mode.replay;
-        } else {
-            auto scenario = sim::make_scenario(mode.simulate, config.simulation.seed);
-            if (!scenario)
-                return scenario.error().with_context("--simulate");
-            simc.motion = scenario->motion;
-            simc.error_model = scenario->error_model;
-            impl->source_description = "simulated ADXL345, scenario " + scenario->name;
-        }
-        // Its FIFO pops at once and its transfers take no bus time: the 5 us between FIFO reads, which
-        // a real bus's address bytes already cover, would here only spin.
+    // The simulated FIFO pops at once and its transfers take no bus time: the 5 us between FIFO reads,
+    // which a real bus's address bytes already cover, would here only spin.
+    if (source.simulated)
         sc.fifo_read_gap_ns = 0;
-        auto device = std::make_unique<sim::SimulatedAdxl345>(impl->clock, simc);
-        impl->simulated = device.get();
-        impl->irq = &device->int_line(config.interrupt.pin);
-        impl->bus = std::move(device);
-    } else {
-        impl->bus = std::make_unique<ReopeningBus>(config.sensor.bus);
-        char where[64];
-        std::snprintf(where, sizeof where, "ADXL345 at 0x%02X on ", config.sensor.address);
-        impl->source_description = where + config.sensor.bus;
-        if (!config.interrupt.chip.empty()) {
-            auto gpio = driver::GpioInterrupt::open(config.interrupt.chip, config.interrupt.line);
-            if (gpio) {
-                impl->own_irq = std::move(*gpio);
-                impl->irq = impl->own_irq.get();
-            } else {
-                log::error(gpio.error().message() + "; polling the FIFO on a timer instead");
-            }
-        }
-    }
-    impl->sampler = std::make_unique<driver::Sampler>(*impl->bus, sc, impl->clock, *impl->ring, impl->irq);
+    impl->source = std::move(source);
+    impl->sampler = std::make_unique<driver::Sampler>(
+        *impl->source.bus, sc, impl->clock, *impl->ring, impl->source.interrupt);
     impl->seen = impl->ring->next_position();
     return std::unique_ptr<SensorRuntime>(new SensorRuntime(std::move(impl)));
 }
@@ -229,7 +131,7 @@ calib::SensorIdentity SensorRuntime::identity() const
 {
     const driver::SamplerStatus st = impl_->sampler->status();
     calib::SensorIdentity id;
-    id.bus = impl_->bus->name();
+    id.bus = impl_->source.bus->name();
     id.address = impl_->config.sensor.address;
     id.devid = st.devid ? *st.devid : -1;
     id.range_g = impl_->config.sensor.range_g;
@@ -260,25 +162,25 @@ double SensorRuntime::output_hz() const
 
 bool SensorRuntime::simulated() const
 {
-    return impl_->simulated != nullptr && !impl_->replay_motion;
+    return impl_->source.simulated != nullptr && !impl_->source.replay;
 }
 
 void SensorRuntime::move_to(const Eigen::Vector3d& direction, double transition_s)
 {
     if (simulated())
-        impl_->simulated->move_to(direction, transition_s);
+        impl_->source.simulated->move_to(direction, transition_s);
 }
 
 bool SensorRuntime::replaying() const
 {
-    return impl_->replay_motion != nullptr;
+    return impl_->source.replay != nullptr;
 }
 
 Status SensorRuntime::inject_fault(const std::string& fault, int count)
 {
     if (!simulated())
         return Error(EPERM, "simulate_fault needs the simulated sensor (acceld --simulate)");
-    sim::SimulatedAdxl345& d = *impl_->simulated;
+    sim::SimulatedAdxl345& d = *impl_->source.simulated;
     const int n = count > 0 ? count : std::numeric_limits<int>::max();
     if (fault == "nack")
         d.inject_nack(n);
@@ -307,8 +209,8 @@ Status SensorRuntime::inject_fault(const std::string& fault, int count)
 
 void SensorRuntime::start_replay()
 {
-    if (impl_->replay_motion && !impl_->replay_started.exchange(true))
-        impl_->simulated->set_motion(impl_->replay_motion);
+    if (impl_->source.replay && !impl_->replay_started.exchange(true))
+        impl_->source.simulated->set_motion(impl_->source.replay);
 }
 
 nlohmann::json SensorRuntime::status_json() const
@@ -325,8 +227,8 @@ nlohmann::json SensorRuntime::status_json() const
     std::snprintf(address, sizeof address, "0x%02X", impl_->config.sensor.address);
     return {
         { "state", st.state_name },
-        { "source", impl_->source_description },
-        { "bus", impl_->bus->name() },
+        { "source", impl_->source.description },
+        { "bus", impl_->source.bus->name() },
         { "address", address },
         { "devid", st.devid ? nlohmann::json(devid) : nlohmann::json(nullptr) },
         { "last_error", st.last_error },

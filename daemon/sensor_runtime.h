@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// The sensor side of acceld: the bus (the kernel's /dev/i2c-N or the simulated ADXL345), the
-// interrupt source, and the driver's Sampler writing the ring. The daemon's event loop services the
-// sampler itself (fd(), timeout_ms(), service()): one thread takes the interrupt and sends the sample,
-// so a sample costs one wake-up, not two.
+// The sensor side of acceld: the source acceld_main.cpp chose (the kernel's /dev/i2c-N or the simulated
+// ADXL345, daemon/sensor_source.h) and the driver's Sampler writing the ring. The daemon's event loop
+// services the sampler itself (fd(), timeout_ms(), service()): one thread takes the interrupt and sends the
+// sample, so a sample costs one wake-up, not two.
 #pragma once
 
 #include <atomic>
@@ -18,6 +18,7 @@
 #include "common/ring_buffer.h"
 #include "common/status.h"
 #include "daemon/config.h"
+#include "daemon/sensor_source.h"
 #include "driver/rate_plan.h"
 #include "driver/sample.h"
 
@@ -27,14 +28,10 @@ namespace acceld::daemon {
 // for realtime scheduling.
 inline constexpr double kRealtimeBelowSlackS = 0.1;
 
-struct RunMode {
-    std::string simulate; // scenario name; empty: the real device
-    std::string replay; // recording of raw counts to play through the simulated device
-};
-
 class SensorRuntime {
 public:
-    static Result<std::unique_ptr<SensorRuntime>> create(const Config& config, const RunMode& mode);
+    // Samples `source` (real or simulated, as acceld_main.cpp chose) at config.sensor.rate_hz.
+    static Result<std::unique_ptr<SensorRuntime>> create(const Config& config, SensorSource source);
     ~SensorRuntime();
     SensorRuntime(const SensorRuntime&) = delete;
     SensorRuntime& operator=(const SensorRuntime&) = delete;

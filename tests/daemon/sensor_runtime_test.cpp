@@ -10,6 +10,7 @@
 
 #include "daemon/config.h"
 #include "daemon/sensor_runtime.h"
+#include "daemon/sensor_source.h"
 
 namespace acceld::daemon {
 namespace {
@@ -19,7 +20,11 @@ std::unique_ptr<SensorRuntime> simulated_runtime(int realtime_priority, int rate
     Config config;
     config.sensor.rate_hz = rate_hz;
     config.sensor.realtime_priority = realtime_priority;
-    auto runtime = SensorRuntime::create(config, RunMode { "level", "" });
+    auto source = simulated_sensor(config, "level");
+    EXPECT_TRUE(source.ok()) << source.error().message();
+    if (!source.ok())
+        return nullptr;
+    auto runtime = SensorRuntime::create(config, std::move(*source));
     EXPECT_TRUE(runtime.ok()) << runtime.error().message();
     return runtime.ok() ? std::move(*runtime) : nullptr;
 }

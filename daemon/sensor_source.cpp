@@ -1,0 +1,132 @@
+// SPDX-License-Identifier: MIT
+// See sensor_source.h.
+#include "daemon/sensor_source.h"
+
+#include <cstdio>
+#include <utility>
+#include <vector>
+
+#include "calib/recording.h"
+#include "daemon/log.h"
+#include "driver/gpio_interrupt.h"
+#include "driver/i2c_dev_bus.h"
+#include "sim/physics.h"
+#include "sim/simulated_adxl345.h"
+
+namespace acceld::daemon {
+
+namespace {
+
+// /dev/i2c-N opened on first use and re-opened after it vanished, so that a bus missing at start
+// (module not loaded yet, adapter unplugged) reads as an absent sensor that keeps being probed.
+class ReopeningBus final : public driver::I2cBus {
+public:
+    explicit ReopeningBus(std::string path)
+        : path_(std::move(path))
+    {
+    }
+
+    Status transfer(uint8_t address, std::span<const uint8_t> tx, std::span<uint8_t> rx) override
+    {
+        if (!bus_) {
+            auto opened = driver::I2cDevBus::open(path_);
+            if (!opened) {
+                if (opened.error().message() != last_open_error_) {
+                    last_open_error_ = opened.error().message();
+                    log::warning(last_open_error_);
+                }
+                return Error(ENODEV, last_open_error_);
+            }
+            bus_ = std::move(*opened);
+            last_open_error_.clear();
+        }
+        Status s = bus_->transfer(address, tx, rx);
+        if (!s && (s.error().code() == ENODEV || s.error().code() == ENXIO))
+            bus_.reset(); // the adapter went away: open it again next time
+        return s;
+    }
+    const std::string& name() const override { return path_; }
+
+private:
+    std::string path_;
+    std::unique_ptr<driver::I2cDevBus> bus_;
+    std::string last_open_error_;
+};
+
+// The simulated device built from `simc`, its INT line the configured pin.
+SensorSource simulated_source(const Config& config, sim::SimConfig simc, std::string description)
+{
+    SensorSource source;
+    source.description = std::move(description);
+    source.device_clock = std::make_unique<MonotonicClock>();
+    auto device = std::make_unique<sim::SimulatedAdxl345>(*source.device_clock, std::move(simc));
+    source.simulated = device.get();
+    source.interrupt = &device->int_line(config.interrupt.pin);
+    source.bus = std::move(device);
+    return source;
+}
+
+} // namespace
+
+SensorSource::SensorSource() = default;
+SensorSource::SensorSource(SensorSource&&) noexcept = default;
+SensorSource& SensorSource::operator=(SensorSource&&) noexcept = default;
+SensorSource::~SensorSource() = default;
+
+Result<SensorSource> real_sensor(const Config& config)
+{
+    SensorSource source;
+    char where[64];
+    std::snprintf(where, sizeof where, "ADXL345 at 0x%02X on ", config.sensor.address);
+    source.description = where + config.sensor.bus;
+    source.bus = std::make_unique<ReopeningBus>(config.sensor.bus);
+    if (!config.interrupt.chip.empty()) {
+        auto gpio = driver::GpioInterrupt::open(config.interrupt.chip, config.interrupt.line);
+        if (gpio) {
+            source.own_interrupt = std::move(*gpio);
+            source.interrupt = source.own_interrupt.get();
+        } else {
+            log::error(gpio.error().message() + "; polling the FIFO on a timer instead");
+        }
+    }
+    return source;
+}
+
+Result<SensorSource> simulated_sensor(const Config& config, const std::string& scenario_name)
+{
+    auto scenario = sim::make_scenario(scenario_name, config.simulation.seed);
+    if (!scenario)
+        return scenario.error().with_context("--simulate");
+    sim::SimConfig simc;
+    simc.address = config.sensor.address;
+    simc.seed = config.simulation.seed;
+    simc.motion = scenario->motion;
+    simc.error_model = scenario->error_model;
+    return simulated_source(config, std::move(simc), "simulated ADXL345, scenario " + scenario->name);
+}
+
+Result<SensorSource> replayed_sensor(const Config& config, const std::string& path)
+{
+    auto rec = calib::load_recording(path);
+    if (!rec)
+        return rec.error().with_context("--replay");
+    if (rec->size() == 0)
+        return Error(EINVAL, "--replay " + path + ": no samples");
+    std::vector<sim::ReplayPoint> points;
+    points.reserve(rec->size());
+    const double period = 1.0 / config.sensor.rate_hz;
+    for (size_t i = 0; i < rec->size(); ++i)
+        points.push_back({ rec->has_time() ? rec->t[i] : static_cast<double>(i) * period, rec->h[i] });
+    sim::SimConfig simc;
+    simc.address = config.sensor.address;
+    simc.seed = config.simulation.seed;
+    // Until a client watches, the device holds the recording's first value.
+    simc.motion = std::make_shared<sim::Replay>(std::vector<sim::ReplayPoint> { { 0.0, rec->h.front() } });
+    simc.error_model = sim::ErrorModel::ideal();
+    simc.name = "replay " + path;
+    SensorSource source = simulated_source(config, std::move(simc), "replay of " + path);
+    source.replay = std::make_shared<sim::Replay>(std::move(points));
+    return source;
+}
+
+} // namespace acceld::daemon
