@@ -216,6 +216,28 @@ std::string hz(const json& j, const char* key)
     return buf;
 }
 
+// calibration.health in one line: the verdict, the residual against what is expected, the still time.
+std::string health_text(const json& h)
+{
+    const std::string verdict = h.value("verdict", "unknown");
+    const double still = num(h, "still_s");
+    const int orientations = h.value("orientations", 0);
+    char buf[320];
+    if (verdict == "unknown") {
+        std::snprintf(buf, sizeof buf,
+            "unknown (%.0f s still so far, %d orientation%s; it needs a still window)", still, orientations,
+            orientations == 1 ? "" : "s");
+    } else {
+        std::snprintf(buf, sizeof buf,
+            "%s: |g| - 1 = %+.1f mg, expected within %.1f mg (%.0f s still, %d orientation%s)%s",
+            verdict.c_str(), 1e3 * num(h, "residual_g"), 1e3 * num(h, "threshold_g"), still, orientations,
+            orientations == 1 ? "" : "s",
+            verdict == "drifted" ? "; the offset has moved since the calibration: run accelctl calibrate"
+                                 : "");
+    }
+    return buf;
+}
+
 int cmd_status(const ClientOptions& o)
 {
     json s;
@@ -237,6 +259,8 @@ int cmd_status(const ClientOptions& o)
     if (cal.value("calibrated", false)) {
         std::printf("calibration: %s, made %s, residual %.4f g, %d poses\n", cal.value("method", "?").c_str(),
             cal.value("created", "?").c_str(), num(cal, "residual_g"), cal.value("poses", 0));
+        if (cal.contains("health") && cal["health"].is_object())
+            std::printf("health:      %s\n", health_text(cal["health"]).c_str());
     } else {
         std::printf("calibration: none (%s)\n", cal.value("report", "").c_str());
     }

@@ -423,6 +423,9 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
         if (!(s = t.read("still_window_s", c.still_window_s,
                   [](double v) { return v >= 0.1 && v <= 10 ? "" : "must be between 0.1 and 10 s"; })))
             return s.error();
+        if (!(s = t.read("health_window_s", c.health_window_s,
+                  [](double v) { return v >= 5 && v <= 3600 ? "" : "must be between 5 and 3600 s"; })))
+            return s.error();
         if (!(s = t.read("still_threshold_g", c.still_threshold_g, positive)))
             return s.error();
         if (!(s = t.read("min_separation_deg", c.min_separation_deg,

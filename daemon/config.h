@@ -56,6 +56,7 @@ struct CalibrationConfig {
     double min_separation_deg = 20.0;
     double pose_tolerance_deg = 30.0;
     double free_duration_s = 60.0;
+    double health_window_s = 30.0; // still time per decision of the calibration health test
     std::string method = "auto";
     uint64_t seed = 1;
 };

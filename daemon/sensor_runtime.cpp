@@ -2,6 +2,7 @@
 // See sensor_runtime.h.
 #include "daemon/sensor_runtime.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -176,7 +177,7 @@ bool SensorRuntime::replaying() const
     return impl_->source.replay != nullptr;
 }
 
-Status SensorRuntime::inject_fault(const std::string& fault, int count)
+Status SensorRuntime::inject_fault(const std::string& fault, int count, int axis, double offset_g)
 {
     if (!simulated())
         return Error(EPERM, "simulate_fault needs the simulated sensor (acceld --simulate)");
@@ -194,7 +195,12 @@ Status SensorRuntime::inject_fault(const std::string& fault, int count)
         d.set_stuck(true);
     else if (fault == "vanish")
         d.set_present(false);
-    else if (fault == "clear") {
+    else if (fault == "drift") {
+        Eigen::Vector3d offset = d.drift_g();
+        offset[std::clamp(axis, 0, 2)] = offset_g;
+        d.set_drift(offset);
+    } else if (fault == "clear") {
+        d.set_drift(Eigen::Vector3d::Zero());
         d.inject_nack(0);
         d.inject_timeouts(0);
         d.set_devid(sim::SimulatedAdxl345::kDevidValue);
@@ -203,7 +209,14 @@ Status SensorRuntime::inject_fault(const std::string& fault, int count)
     } else {
         return Error(EINVAL, "unknown fault \"" + fault + "\"");
     }
-    log::notice("simulated fault: " + fault + (count > 0 ? " x" + std::to_string(count) : ""));
+    std::string detail = count > 0 ? " x" + std::to_string(count) : "";
+    if (fault == "drift") {
+        char buf[64];
+        std::snprintf(
+            buf, sizeof buf, " of %+.4f g on %c", offset_g, static_cast<char>('x' + std::clamp(axis, 0, 2)));
+        detail = buf;
+    }
+    log::notice("simulated fault: " + fault + detail);
     return {};
 }
 

@@ -67,8 +67,8 @@ public:
     void move_to(const Eigen::Vector3d& direction, double transition_s);
     bool replaying() const;
     // --simulate only: injects a fault into the simulated device (see Request::fault); "clear" ends
-    // every held fault.
-    Status inject_fault(const std::string& fault, int count);
+    // every held fault. "drift" moves the offset of `axis` (0..2) by offset_g, at once.
+    Status inject_fault(const std::string& fault, int count, int axis = 2, double offset_g = 0);
     void start_replay();
 
 private:

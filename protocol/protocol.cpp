@@ -41,7 +41,7 @@ const std::set<std::string>& fields_of(Request::Cmd cmd)
     static const std::set<std::string> kWatch = { "cmd", "rate_hz", "raw" };
     static const std::set<std::string> kCalibrate
         = { "cmd", "method", "free", "duration", "dry_run", "poses" };
-    static const std::set<std::string> kSimulateFault = { "cmd", "fault", "count" };
+    static const std::set<std::string> kSimulateFault = { "cmd", "fault", "count", "axis", "offset_g" };
     switch (cmd) {
     case Request::Cmd::kWatch:
         return kWatch;
@@ -186,14 +186,14 @@ std::variant<Request, RequestError> parse_request(std::string_view line)
     }
     if (r.cmd == Request::Cmd::kSimulateFault) {
         static const char* const kFaults[]
-            = { "nack", "timeout", "reset", "devid", "stuck", "vanish", "clear" };
+            = { "nack", "timeout", "reset", "devid", "stuck", "vanish", "drift", "clear" };
         const auto it = j.find("fault");
         if (it == j.end() || !it->is_string())
-            return bad("\"fault\" must be one of nack, timeout, reset, devid, stuck, vanish, clear");
+            return bad("\"fault\" must be one of nack, timeout, reset, devid, stuck, vanish, drift, clear");
         r.fault = it->get<std::string>();
         if (std::find(std::begin(kFaults), std::end(kFaults), r.fault) == std::end(kFaults))
-            return bad(
-                "unknown fault \"" + r.fault + "\" (nack, timeout, reset, devid, stuck, vanish, clear)");
+            return bad("unknown fault \"" + r.fault
+                + "\" (nack, timeout, reset, devid, stuck, vanish, drift, clear)");
         double count = 0;
         if (auto e = number("count", count, 1.0, 1e6))
             return *e;
@@ -202,6 +202,19 @@ std::variant<Request, RequestError> parse_request(std::string_view line)
         if (count > 0 && r.fault != "nack" && r.fault != "timeout")
             return bad("\"count\" applies to nack and timeout only");
         r.count = static_cast<int>(count);
+        const bool drift = r.fault == "drift";
+        if (!drift && (j.contains("axis") || j.contains("offset_g")))
+            return bad("\"axis\" and \"offset_g\" apply to drift only");
+        if (drift) {
+            const auto axis = j.find("axis");
+            if (axis == j.end() || !axis->is_string() || (*axis != "x" && *axis != "y" && *axis != "z"))
+                return bad("drift needs \"axis\": \"x\", \"y\" or \"z\"");
+            r.axis = axis->get<std::string>()[0] - 'x';
+            if (!j.contains("offset_g"))
+                return bad("drift needs \"offset_g\" (g, -1..1)");
+            if (auto e = number("offset_g", r.offset_g, -1.0, 1.0))
+                return *e;
+        }
     }
     return r;
 }
@@ -240,6 +253,10 @@ nlohmann::json request_object(const Request& r)
         j["fault"] = r.fault;
         if (r.count > 0)
             j["count"] = r.count;
+        if (r.fault == "drift") {
+            j["axis"] = std::string(1, static_cast<char>('x' + r.axis));
+            j["offset_g"] = r.offset_g;
+        }
         break;
     default:
         break;
@@ -279,6 +296,11 @@ void append_sample_open(std::string& out, const Reading& r, double gravity)
     append_number(out, 3, r.roll_deg);
     out += ",\"calibrated\":";
     out += r.calibrated ? "true" : "false";
+    if (!r.health.empty()) {
+        out += ",\"health\":\"";
+        out += r.health;
+        out += '"';
+    }
     out += ",\"averaged\":";
     out += std::to_string(r.averaged);
     if (r.flags & 1u)

@@ -57,6 +57,8 @@ struct Request {
     // simulate_fault
     std::string fault; // nack, timeout, reset, devid, stuck, vanish, clear
     int count = 0; // nack, timeout: that many transfers; 0: until "clear"
+    int axis = 2; // drift: 0 x, 1 y, 2 z
+    double offset_g = 0; // drift: the offset's change, g
 };
 
 struct RequestError {
@@ -82,6 +84,7 @@ struct Reading {
     double pitch_deg = 0;
     double roll_deg = 0;
     bool calibrated = false;
+    std::string_view health; // the calibration's health verdict, on calibrated samples; empty: none
     uint16_t averaged = 0;
     uint16_t flags = 0;
 };

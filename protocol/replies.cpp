@@ -61,9 +61,25 @@ json unwatch_object()
     return { { "class", "WATCH" }, { "enable", false } };
 }
 
-json fault_object(const std::string& fault, int count)
+json fault_object(const std::string& fault, int count, std::optional<DriftFault> drift)
 {
-    return { { "class", "FAULT" }, { "fault", fault }, { "count", count } };
+    json j = { { "class", "FAULT" }, { "fault", fault }, { "count", count } };
+    if (drift) {
+        j["axis"] = std::string(1, static_cast<char>('x' + drift->axis));
+        j["offset_g"] = drift->offset_g;
+    }
+    return j;
+}
+
+json health_object(const calib::HealthReport& h, double unix_offset_s)
+{
+    auto rounded = [](double v) { return std::round(v * 1e6) / 1e6; };
+    json j = { { "verdict", calib::verdict_name(h.verdict) },
+        { "residual_g", h.residual_g ? json(rounded(*h.residual_g)) : json(nullptr) },
+        { "expected_g", rounded(h.expected_g) }, { "threshold_g", rounded(h.threshold_g) },
+        { "still_s", std::round(h.still_s * 10) / 10 }, { "orientations", h.orientations },
+        { "since", std::round((h.since_s + unix_offset_s) * 1000) / 1000 }, { "windows", h.decisions } };
+    return j;
 }
 
 json progress_object(const Progress& p)

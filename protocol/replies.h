@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "calib/calibration_health.h"
 #include "calib/calibrator.h"
 #include "calib/coefficients_file.h"
 
@@ -19,8 +20,17 @@ namespace acceld::protocol {
 nlohmann::json watch_object(double rate_hz, bool raw);
 nlohmann::json unwatch_object();
 
-// FAULT: a simulated fault was injected.
-nlohmann::json fault_object(const std::string& fault, int count);
+// FAULT: a simulated fault was injected; a drift also says its axis (0..2) and offset.
+struct DriftFault {
+    int axis = 2;
+    double offset_g = 0;
+};
+nlohmann::json fault_object(
+    const std::string& fault, int count, std::optional<DriftFault> drift = std::nullopt);
+
+// calibration.health in STATUS: the verdict of the calibration health monitor. `unix_offset_s` turns
+// its sample times (CLOCK_MONOTONIC) into Unix time for "since".
+nlohmann::json health_object(const calib::HealthReport& h, double unix_offset_s);
 
 // PROGRESS: a calibration session's step.
 struct Progress {

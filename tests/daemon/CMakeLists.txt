@@ -6,6 +6,7 @@ add_executable(daemon_tests
   calibration_store_test.cpp
   config_test.cpp
   end_to_end_test.cpp
+  health_test.cpp
   noise_command_test.cpp
   protocol_test.cpp
   sensor_runtime_test.cpp
