@@ -71,8 +71,17 @@ void append_number(std::string& out, int decimals, double v)
     // to_chars rounds exactly as printf's %.*f does, at a fraction of the cost of the stdio machinery.
     char buf[48];
     const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
-    if (ec == std::errc())
+    if (ec == std::errc()) {
         out.append(buf, end);
+        return;
+    }
+    // Too long for fixed notation (|v| past about 1e40): the shortest exact form, with an exponent,
+    // rather than nothing, which made "g":[,,].
+    const auto [end2, ec2] = std::to_chars(buf, buf + sizeof buf, v);
+    if (ec2 == std::errc())
+        out.append(buf, end2);
+    else
+        out += "null";
 }
 
 } // namespace
@@ -160,6 +169,11 @@ std::variant<Request, RequestError> parse_request(std::string_view line)
     if (r.cmd == Request::Cmd::kWatch) {
         if (auto e = number("rate_hz", r.rate_hz, 0.0, 3200.0))
             return *e;
+        // 0 is the full rate; below kMinWatchRateHz the period 1e9 / rate_hz overflows an int64_t
+        // (1e-10 Hz streamed at the full rate, through undefined behaviour).
+        if (r.rate_hz > 0 && r.rate_hz < kMinWatchRateHz)
+            return bad(
+                "\"rate_hz\" must be 0 (the full rate) or between " + fmt_g(kMinWatchRateHz) + " and 3200");
         if (auto e = boolean("raw", r.raw))
             return *e;
     }

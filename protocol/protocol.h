@@ -31,6 +31,9 @@ enum class ErrorCode {
 };
 std::string_view error_code_name(ErrorCode code);
 
+// The slowest watch: one sample a day. 0 asks for the full rate.
+inline constexpr double kMinWatchRateHz = 1.0 / 86400;
+
 struct Request {
     enum class Cmd {
         kRead,

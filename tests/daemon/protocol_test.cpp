@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Request parsing and the SAMPLE formatting.
+#include <limits>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -63,6 +65,30 @@ TEST(Protocol, RejectsBadRequestsWithACode)
     // Numbers beyond a double make nlohmann throw out_of_range, not parse_error (found by fuzzing).
     EXPECT_EQ(bad("1e951").code, ErrorCode::kBadRequest);
     EXPECT_EQ(bad(R"({"cmd":"watch","rate_hz":1e400})").code, ErrorCode::kBadRequest);
+    // 1e9 / 1e-10 overflowed the period and streamed at the full rate.
+    EXPECT_NE(bad(R"({"cmd":"watch","rate_hz":1e-10})").message.find("0 (the full rate) or between"),
+        std::string::npos);
+    EXPECT_DOUBLE_EQ(ok(R"({"cmd":"watch","rate_hz":0.001})").rate_hz, 0.001);
+    EXPECT_DOUBLE_EQ(ok(R"({"cmd":"watch","rate_hz":0})").rate_hz, 0);
+}
+
+TEST(Protocol, SampleLineNeverHasAnEmptyNumber)
+{
+    // A huge but finite value (K = 1e45) gave "g":[,,], which is not JSON.
+    Reading r;
+    r.raw = { 1e300, -1e45, 3 };
+    r.g = Eigen::Vector3d(1e45, -1e300, std::numeric_limits<double>::infinity());
+    r.pitch_deg = std::numeric_limits<double>::quiet_NaN();
+    std::string line;
+    append_sample_open(line, r, 9.80665);
+    close_sample(line, 0);
+    EXPECT_EQ(line.find(",,"), std::string::npos) << line;
+    EXPECT_EQ(line.find("[,"), std::string::npos) << line;
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_DOUBLE_EQ(j["g"][0].get<double>(), 1e45);
+    EXPECT_DOUBLE_EQ(j["raw"][0].get<double>(), 1e300);
+    EXPECT_TRUE(j["g"][2].is_null());
+    EXPECT_TRUE(j["pitch"].is_null());
 }
 
 TEST(Protocol, SampleLineIsJsonWithTheDroppedCount)
