@@ -379,6 +379,14 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
         if (!(s = t.read("max_clients", c.max_clients,
                   [](int v) { return v >= 1 && v <= 4096 ? "" : "must be between 1 and 4096"; })))
             return s.error();
+        if (!(s = t.read("admin_reserve", c.admin_reserve, [&](int v) {
+                return v >= 0 && v < c.max_clients ? "" : "must be between 0 and max_clients - 1";
+            })))
+            return s.error();
+        if (!(s = t.read("idle_timeout_s", c.idle_timeout_s, [](double v) {
+                return v == 0 || (v >= 1 && v <= 86400) ? "" : "must be 0 (never) or between 1 and 86400 s";
+            })))
+            return s.error();
         if (!(s = t.read("max_line_bytes", line, [](int64_t v) {
                 return v >= 256 && v <= (1 << 20) ? "" : "must be between 256 and 1048576";
             })))

@@ -44,6 +44,12 @@ struct SocketConfig {
     // connect.
     std::string admin_group = "acceld-admin";
     int max_clients = 64;
+    // Slots of max_clients only root and the administrators may take, so that one user holding every
+    // other slot cannot lock them out.
+    int admin_reserve = 4;
+    // A client that neither watches nor owns the calibration and sends nothing for this long is closed,
+    // freeing its slot; 0: never.
+    double idle_timeout_s = 300;
     size_t max_line_bytes = 4096;
     size_t client_queue_bytes = 256 * 1024;
 };

@@ -11,6 +11,7 @@
 #include <csignal>
 #include <cstring>
 #include <ctime>
+#include <limits>
 #include <optional>
 #include <unordered_map>
 #include <vector>
@@ -41,8 +42,8 @@ using json = nlohmann::json;
 using protocol::append_sample_open;
 using protocol::close_sample;
 using protocol::error_line;
-using protocol::parse_request;
 using protocol::ErrorCode;
+using protocol::parse_request;
 using protocol::Reading;
 using protocol::Request;
 using protocol::RequestError;
@@ -51,6 +52,13 @@ using protocol::version_object;
 // How long a fan-out to the watchers runs before the sensor is checked between two of them: a fifth of
 // the FIFO's room beyond the watermark at 3200 Hz (16 samples, 5 ms).
 constexpr int64_t kFanoutSliceNs = 1'000'000;
+// Connections accepted per pass of the event loop: a connect/close flood then costs the sensor at most
+// this many accepts between two of its services.
+constexpr int kAcceptsPerRound = 8;
+// Out of descriptors, the listening socket rests this long before the next accept.
+constexpr int64_t kAcceptBackoffNs = 100'000'000;
+// One log line per kind of accept failure per period, with the count of those it stands for.
+constexpr int64_t kAcceptLogPeriodNs = 10 * kNsPerSecond;
 
 int64_t realtime_ns()
 {
@@ -116,6 +124,9 @@ struct Client {
     uint64_t dropped_total = 0;
     uint64_t sent_samples = 0;
     bool admin = false;
+    // The peer shut its writing side (`socat -t`, `nc -N`): no more requests, but it still reads.
+    bool read_closed = false;
+    int64_t last_request_ns = 0; // when it connected or last sent a line (socket.idle_timeout_s)
     uid_t uid = static_cast<uid_t>(-1);
     pid_t pid = 0;
 
@@ -135,6 +146,12 @@ struct Server::Impl final : CalibrationClients {
     UniqueFd signal_fd;
     UniqueFd status_timer;
     UniqueFd watchdog_timer;
+    // Held open so that, out of descriptors, one is left to accept a client and tell it so.
+    UniqueFd spare_fd;
+    bool accepting = true; // the listening socket is in the epoll set
+    int64_t accept_resume_ns = 0;
+    int64_t accept_log_ns = 0; // last accept failure logged
+    uint64_t accept_failures_unlogged = 0;
     uint64_t watchdog_usec = 0;
     std::optional<gid_t> admin_gid;
 
@@ -152,6 +169,8 @@ struct Server::Impl final : CalibrationClients {
     // Counters of the daemon itself (the sampler's are in its status).
     uint64_t clients_accepted = 0;
     uint64_t clients_refused = 0;
+    uint64_t clients_idle_closed = 0;
+    uint64_t accept_failures = 0;
     uint64_t messages_dropped = 0;
     uint64_t samples_missed = 0; // overwritten in the ring before the loop read them
     uint64_t samples_published = 0;
@@ -268,6 +287,7 @@ struct Server::Impl final : CalibrationClients {
         signal_fd.reset(::signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC));
         if (!signal_fd.valid())
             return Error::from_errno(errno, "signalfd");
+        spare_fd.reset(::open("/dev/null", O_RDONLY | O_CLOEXEC));
         status_timer = make_timer(kNsPerSecond);
         if (!status_timer.valid() || !calibration.valid())
             return Error::from_errno(errno, "timerfd/eventfd");
@@ -283,8 +303,8 @@ struct Server::Impl final : CalibrationClients {
                 log::warning("socket.admin_group: no group named \"" + config.socket.admin_group
                     + "\"; only root may calibrate");
         }
-        for (int fd : { listen_fd.get(), signal_fd.get(), status_timer.get(), calibration.fd(),
-                 sensor.fd(), watchdog_timer.get() }) {
+        for (int fd : { listen_fd.get(), signal_fd.get(), status_timer.get(), calibration.fd(), sensor.fd(),
+                 watchdog_timer.get() }) {
             if (fd >= 0)
                 add_fd(fd, EPOLLIN);
         }
@@ -316,7 +336,12 @@ struct Server::Impl final : CalibrationClients {
         while (!stopping) {
             // Samples taken during the last fan-out (see publish) go out without waiting.
             const bool backlog = cursor < sensor.ring().next_position();
-            const int n = ::epoll_wait(epoll.get(), events, 64, backlog ? 0 : sensor.timeout_ms());
+            int timeout = backlog ? 0 : sensor.timeout_ms();
+            if (!accepting) {
+                const int resume_ms = static_cast<int>((accept_resume_ns - monotonic_ns()) / 1'000'000) + 1;
+                timeout = timeout < 0 ? std::max(resume_ms, 0) : std::min(timeout, std::max(resume_ms, 0));
+            }
+            const int n = ::epoll_wait(epoll.get(), events, 64, timeout);
             if (n < 0) {
                 if (errno == EINTR)
                     continue;
@@ -325,8 +350,8 @@ struct Server::Impl final : CalibrationClients {
             }
             // The sensor first: its sample goes out before any client request is handled. Every other
             // timer is a descriptor, so a wait that timed out ended for the sensor's timed duty.
-            const bool sensor_event
-                = std::any_of(events, events + n, [&](const epoll_event& e) { return e.data.fd == sensor.fd(); });
+            const bool sensor_event = std::any_of(
+                events, events + n, [&](const epoll_event& e) { return e.data.fd == sensor.fd(); });
             if (sensor_event || n == 0 || sensor.timeout_ms() == 0)
                 sensor.service();
             if (cursor < sensor.ring().next_position())
@@ -336,6 +361,8 @@ struct Server::Impl final : CalibrationClients {
                     dispatch(events[i]);
             }
             reap();
+            if (!accepting && monotonic_ns() >= accept_resume_ns)
+                resume_accepting();
         }
         sd_notify(0, "STOPPING=1");
         log::info("stopping");
@@ -363,7 +390,7 @@ struct Server::Impl final : CalibrationClients {
                 return;
             Client& c = *it->second;
             if (ev.events & (EPOLLIN | EPOLLHUP | EPOLLERR))
-                on_readable(c);
+                on_readable(c, (ev.events & (EPOLLHUP | EPOLLERR)) != 0);
             if (!c.dead && (ev.events & EPOLLOUT))
                 flush(c);
         }
@@ -389,32 +416,40 @@ struct Server::Impl final : CalibrationClients {
 
     void accept_clients()
     {
-        for (;;) {
+        for (int round = 0; round < kAcceptsPerRound; ++round) {
             UniqueFd fd(::accept4(listen_fd.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));
             if (!fd.valid()) {
-                if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)
-                    log::warning(Error::from_errno(errno, "accept").message());
+                if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR || errno == ECONNABORTED)
+                    return;
+                const int e = errno;
+                if ((e == EMFILE || e == ENFILE) && refuse_with_spare())
+                    continue;
+                accept_failed(e);
                 return;
             }
-            if (static_cast<int>(clients.size()) >= config.socket.max_clients)
+            ucred cred {};
+            socklen_t len = sizeof cred;
+            const bool have_cred = ::getsockopt(fd.get(), SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0;
+            const bool admin = have_cred && is_admin(fd.get(), cred);
+            // The last admin_reserve slots are for root and the administrators.
+            const int limit = admin ? config.socket.max_clients : config.socket.max_clients - admin_reserve();
+            if (static_cast<int>(clients.size()) >= limit)
                 purge_hung_up();
-            if (static_cast<int>(clients.size()) >= config.socket.max_clients) {
-                ++clients_refused;
-                const std::string line = error_line(ErrorCode::kTooManyClients,
-                    "too many clients (" + std::to_string(config.socket.max_clients) + "); try again later");
-                const ssize_t n = ::send(fd.get(), line.data(), line.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
-                (void)n;
+            if (static_cast<int>(clients.size()) >= limit) {
+                refuse(fd.get(),
+                    "too many clients (" + std::to_string(clients.size()) + " of "
+                        + std::to_string(config.socket.max_clients)
+                        + (admin ? "" : ", the rest kept for administrators") + "); try again later");
                 continue;
             }
             auto c = std::make_unique<Client>();
             c->id = next_client_id++;
-            ucred cred {};
-            socklen_t len = sizeof cred;
-            if (::getsockopt(fd.get(), SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0) {
+            if (have_cred) {
                 c->uid = cred.uid;
                 c->pid = cred.pid;
-                c->admin = is_admin(fd.get(), cred);
             }
+            c->admin = admin;
+            c->last_request_ns = monotonic_ns();
             const int raw_fd = fd.get();
             c->fd = std::move(fd);
             add_fd(raw_fd, EPOLLIN);
@@ -424,6 +459,76 @@ struct Server::Impl final : CalibrationClients {
             send_control(ref, to_line(version_object()));
             flush(ref);
         }
+    }
+
+    int admin_reserve() const
+    {
+        if (config.socket.admin_group.empty())
+            return 0; // everyone administers
+        return std::clamp(config.socket.admin_reserve, 0, std::max(config.socket.max_clients - 1, 0));
+    }
+
+    void refuse(int fd, const std::string& why)
+    {
+        ++clients_refused;
+        const std::string line = error_line(ErrorCode::kTooManyClients, why);
+        const ssize_t n = ::send(fd, line.data(), line.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+        (void)n;
+    }
+
+    // Out of descriptors: the spare one makes room to accept the client waiting, tell it, and close it,
+    // so that it is not left hanging; then the spare is taken back.
+    bool refuse_with_spare()
+    {
+        if (!spare_fd.valid())
+            return false;
+        spare_fd.reset();
+        UniqueFd fd(::accept4(listen_fd.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));
+        const bool accepted = fd.valid();
+        if (accepted)
+            refuse(fd.get(), "the daemon is out of file descriptors; try again later");
+        fd.reset();
+        spare_fd.reset(::open("/dev/null", O_RDONLY | O_CLOEXEC));
+        accept_failed(EMFILE);
+        return accepted && spare_fd.valid();
+    }
+
+    // An accept that failed for want of a resource: the listening socket rests a moment (it would stay
+    // readable and spin the loop), and the failure is logged once per period, with a count.
+    void accept_failed(int e)
+    {
+        ++accept_failures;
+        const int64_t now = monotonic_ns();
+        if (e == EMFILE || e == ENFILE || e == ENOBUFS || e == ENOMEM) {
+            pause_accepting(now + kAcceptBackoffNs);
+        }
+        if (now - accept_log_ns >= kAcceptLogPeriodNs || accept_log_ns == 0) {
+            std::string line = Error::from_errno(e, "accept").message();
+            if (accept_failures_unlogged > 0)
+                line += " (and " + std::to_string(accept_failures_unlogged) + " more since the last report)";
+            log::warning(line + "; clients are refused until descriptors are free");
+            accept_log_ns = now;
+            accept_failures_unlogged = 0;
+        } else {
+            ++accept_failures_unlogged;
+        }
+    }
+
+    void pause_accepting(int64_t until_ns)
+    {
+        accept_resume_ns = until_ns;
+        if (!accepting)
+            return;
+        ::epoll_ctl(epoll.get(), EPOLL_CTL_DEL, listen_fd.get(), nullptr);
+        accepting = false;
+    }
+
+    void resume_accepting()
+    {
+        if (!spare_fd.valid())
+            spare_fd.reset(::open("/dev/null", O_RDONLY | O_CLOEXEC));
+        add_fd(listen_fd.get(), EPOLLIN);
+        accepting = true;
     }
 
     // At the limit, clients that already hung up (their EOF not yet taken from epoll) free their slots.
@@ -493,15 +598,19 @@ struct Server::Impl final : CalibrationClients {
         return nullptr;
     }
 
-    void on_readable(Client& c)
+    void on_readable(Client& c, bool hung_up)
     {
         char buf[16384];
         for (;;) {
-            const ssize_t n = ::read(c.fd.get(), buf, sizeof buf);
+            const ssize_t n = c.read_closed ? 0 : ::read(c.fd.get(), buf, sizeof buf);
             if (n == 0) {
-                // A half-closed client (`socat`, `nc -N`) still reads: send what its requests got.
-                flush(c);
-                close_client(c);
+                if (hung_up) { // both directions closed: nobody reads what we would send
+                    close_client(c);
+                    return;
+                }
+                // A half-closed client (`socat -t`, `nc -N`) ended its requests, not the replies: it
+                // keeps its watch and its calibration until it closes or a write fails.
+                end_requests(c);
                 return;
             }
             if (n < 0) {
@@ -517,6 +626,24 @@ struct Server::Impl final : CalibrationClients {
                 return;
         }
         flush(c);
+    }
+
+    void end_requests(Client& c)
+    {
+        if (!c.read_closed) {
+            c.read_closed = true;
+            set_epollout(c, c.epollout); // without EPOLLIN: the end of stream would be reported for ever
+        }
+        flush(c);
+        close_if_done(c);
+    }
+
+    // A client that sends no more requests, watches nothing and owns no calibration has had its answers
+    // once they are written.
+    void close_if_done(Client& c)
+    {
+        if (c.read_closed && !c.dead && !c.watching && c.pending() == 0 && !calibration.owned_by(c.id))
+            close_client(c);
     }
 
     void take_input(Client& c, std::string_view data)
@@ -540,6 +667,7 @@ struct Server::Impl final : CalibrationClients {
                 } else if (nl != std::string_view::npos) {
                     std::string line = std::move(c.in);
                     c.in.clear();
+                    c.last_request_ns = monotonic_ns();
                     handle_line(c, line);
                 }
             }
@@ -588,12 +716,13 @@ struct Server::Impl final : CalibrationClients {
         c.out_off = 0;
         if (c.epollout)
             set_epollout(c, false);
+        close_if_done(c);
     }
 
     void set_epollout(Client& c, bool on)
     {
         epoll_event ev {};
-        ev.events = EPOLLIN | (on ? EPOLLOUT : 0u);
+        ev.events = (c.read_closed ? 0u : static_cast<uint32_t>(EPOLLIN)) | (on ? EPOLLOUT : 0u);
         ev.data.fd = c.fd.get();
         ::epoll_ctl(epoll.get(), EPOLL_CTL_MOD, c.fd.get(), &ev);
         c.epollout = on;
@@ -709,8 +838,8 @@ struct Server::Impl final : CalibrationClients {
         r.averaged = s.averaged;
         r.flags = s.flags;
         const calib::CoefficientsFile* cal = calibrated ? store.active() : nullptr;
-        const calib::CalibratedReading g
-            = calib::read_counts(s.counts, cal ? &cal->coefficients : nullptr, lsb_per_g, config.sensor.mount);
+        const calib::CalibratedReading g = calib::read_counts(
+            s.counts, cal ? &cal->coefficients : nullptr, lsb_per_g, config.sensor.mount);
         r.g = g.g;
         r.calibrated = g.calibrated;
         if (g.calibrated)
@@ -844,7 +973,8 @@ struct Server::Impl final : CalibrationClients {
         const int64_t now = monotonic_ns();
         const bool fresh = last_sample && now - last_sample->mono_ns <= 2 * kNsPerSecond;
         const bool starting = !last_sample && !sensor.absent() && now - start_mono_ns < 10 * kNsPerSecond;
-        const auto outcome = calibration.start(c.id, r, fresh || starting, last_sample ? last_sample->mono_ns : now);
+        const auto outcome
+            = calibration.start(c.id, r, fresh || starting, last_sample ? last_sample->mono_ns : now);
         if (outcome == CalibrationController::StartOutcome::kBadRequest)
             ++bad_requests;
     }
@@ -882,6 +1012,12 @@ struct Server::Impl final : CalibrationClients {
         r.max_clients = config.socket.max_clients;
         r.clients_accepted = clients_accepted;
         r.clients_refused = clients_refused;
+        r.clients_idle_closed = clients_idle_closed;
+        r.accept_failures = accept_failures;
+        r.admin_group = config.socket.admin_group;
+        r.admin_group_exists = admin_gid.has_value();
+        r.admin_reserve = admin_reserve();
+        r.idle_timeout_s = config.socket.idle_timeout_s;
         r.published = samples_published;
         r.missed_by_daemon = samples_missed;
         r.dropped_messages = messages_dropped;
@@ -896,6 +1032,30 @@ struct Server::Impl final : CalibrationClients {
         r.state_dir = config.state_dir;
         r.client_queue_bytes = config.socket.client_queue_bytes;
         return protocol::status_object(r);
+    }
+
+    // Slots held by clients that neither watch nor calibrate and have sent nothing for
+    // socket.idle_timeout_s are given back.
+    void close_idle_clients()
+    {
+        const int64_t limit = config.socket.idle_timeout_s > 0
+            ? static_cast<int64_t>(config.socket.idle_timeout_s * 1e9)
+            : std::numeric_limits<int64_t>::max();
+        const int64_t now = monotonic_ns();
+        for (auto& [fd, c] : clients) {
+            if (c->read_closed)
+                close_if_done(*c); // its calibration ended since
+            if (c->dead || c->watching || calibration.owned_by(c->id) || now - c->last_request_ns < limit)
+                continue;
+            ++clients_idle_closed;
+            send_control(*c,
+                error_line(ErrorCode::kUnavailable,
+                    "idle for " + std::to_string(static_cast<int>(config.socket.idle_timeout_s))
+                        + " s without a watch; closing (socket.idle_timeout_s)"));
+            flush(*c);
+            close_client(*c);
+        }
+        reap();
     }
 
     bool samples_flowing() const
@@ -931,6 +1091,9 @@ struct Server::Impl final : CalibrationClients {
         // The sensor's DEVID is known once probed: a calibration from another part is withdrawn.
         if (!store.recheck(sensor.identity()))
             log::warning(store.load_report());
+        close_idle_clients();
+        if (calibration.capturing() && (sensor.absent() || (last_sample && !samples_flowing())))
+            calibration.sensor_lost(sensor.absent() ? "the sensor is " + sensor.state() : "no samples");
         update_status_line(false);
         // A notification withheld for a passing fault (a re-init takes milliseconds) is paid here, so
         // that one unlucky tick does not leave the watchdog a whole period short.

@@ -118,6 +118,12 @@ json status_object(const StatusReport& s)
         session["dry_run"] = s.session.dry_run;
         session["method"] = s.session.method;
     }
+    // In words too, since that is what a person reading `accelctl status` needs.
+    const std::string who = s.admin_group.empty() ? "anyone who can connect"
+        : s.admin_group_exists                    ? "root and the members of " + s.admin_group
+                                                  : "root only (no group named " + s.admin_group + ")";
+    json admin = { { "group", s.admin_group }, { "group_exists", s.admin_group_exists }, { "who", who },
+        { "reserved_slots", s.admin_reserve } };
     return {
         { "class", "STATUS" },
         { "release", ACCELD_VERSION },
@@ -128,7 +134,9 @@ json status_object(const StatusReport& s)
         { "clients",
             { { "connected", s.clients_connected }, { "watching", s.clients_watching },
                 { "max", s.max_clients }, { "accepted", s.clients_accepted },
-                { "refused", s.clients_refused } } },
+                { "refused", s.clients_refused }, { "idle_closed", s.clients_idle_closed },
+                { "accept_failures", s.accept_failures } } },
+        { "admin", admin },
         { "counters",
             { { "published", s.published }, { "missed_by_daemon", s.missed_by_daemon },
                 { "dropped_messages", s.dropped_messages }, { "requests", s.requests },
@@ -140,7 +148,7 @@ json status_object(const StatusReport& s)
                 { "full_resolution", s.full_resolution }, { "rate_hz", s.rate_hz },
                 { "mount_matrix", s.mount_matrix }, { "gravity", s.gravity }, { "socket", s.socket },
                 { "state_dir", s.state_dir }, { "max_clients", s.max_clients },
-                { "client_queue_bytes", s.client_queue_bytes } } },
+                { "idle_timeout_s", s.idle_timeout_s }, { "client_queue_bytes", s.client_queue_bytes } } },
     };
 }
 

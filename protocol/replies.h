@@ -78,6 +78,14 @@ struct StatusReport {
     int max_clients = 0;
     uint64_t clients_accepted = 0;
     uint64_t clients_refused = 0;
+    uint64_t clients_idle_closed = 0;
+    uint64_t accept_failures = 0; // accepts that failed for want of descriptors or memory
+    // Who may administer (calibrate, cancel, reset, inject faults): root and admin_group's members;
+    // everyone when admin_group is empty; root alone when the group does not exist.
+    std::string admin_group;
+    bool admin_group_exists = false;
+    int admin_reserve = 0;
+    double idle_timeout_s = 0;
     uint64_t published = 0;
     uint64_t missed_by_daemon = 0;
     uint64_t dropped_messages = 0;

@@ -91,6 +91,14 @@ The daemon reads the file when it starts: after a change, *systemctl restart acc
 	Clients at once (1 to 4096); past it a client gets an *ERROR* *too_many_clients* and is
 	disconnected.
 
+*admin_reserve* = 4
+	Of the *max_clients* slots, how many only root and the members of *admin_group* may take (0 to
+	*max_clients* - 1), so that one user holding every other slot cannot lock them out.
+
+*idle_timeout_s* = 300
+	A client that neither watches nor owns the calibration and sends nothing for this long is
+	disconnected (1 to 86400 s; 0: never).
+
 *max_line_bytes* = 4096
 	The longest request line accepted (256 to 1048576 bytes).
 

@@ -284,3 +284,55 @@ TEST_F(HardeningAccessControl, NoRequestWritesOrOpensAPathTheClientNames)
 
 } // namespace
 } // namespace acceld::hardening
+
+namespace acceld::hardening {
+namespace {
+
+// Runs in the child, as the user: how its one connection was greeted ("VERSION", or the ERROR's code).
+std::string greeting(const std::string& socket)
+{
+    Client c;
+    if (const int e = c.connect(socket); e != 0)
+        return "CONNECT " + std::to_string(e);
+    auto first = c.read_json(3000);
+    if (!first)
+        return "NONE";
+    return (*first)["class"] == "ERROR" ? (*first)["code"].get<std::string>()
+                                        : (*first)["class"].get<std::string>();
+}
+
+// One user holding every ordinary slot does not lock out the administrators: the last admin_reserve
+// slots are theirs. Before, the 64 slots went to whoever connected first.
+TEST_F(HardeningAccessControl, SlotsReservedForAdministratorsStayFreeForThem)
+{
+    daemon_.reset();
+    TempDir dir("reserve");
+    DaemonOptions o;
+    o.config_toml = "[socket]\ngroup = \"" + accounts_->socket_group + "\"\nmode = \"0660\"\nadmin_group = \""
+        + accounts_->admin_group + "\"\nmax_clients = 4\nadmin_reserve = 2\n";
+    Daemon d(dir, o);
+    std::string error;
+    ASSERT_TRUE(d.start(error)) << error;
+    // Two ordinary slots, held here (the connections are root's, but count as any client's).
+    std::vector<Client> held(2);
+    for (auto& c : held) {
+        ASSERT_EQ(c.connect(d.socket_path()), 0);
+        ASSERT_TRUE(c.read_json(3000));
+    }
+    auto reader = run_as(Accounts::of(accounts_->reader), 30000, greeting, d.socket_path());
+    ASSERT_TRUE(reader);
+    EXPECT_EQ(*reader, "too_many_clients");
+    auto admin = run_as(Accounts::of(accounts_->admin), 30000, greeting, d.socket_path());
+    ASSERT_TRUE(admin);
+    EXPECT_EQ(*admin, "VERSION");
+    Client root;
+    ASSERT_EQ(root.connect(d.socket_path()), 0);
+    ASSERT_TRUE(root.read_json(3000)); // VERSION
+    auto s = root.request({ { "cmd", "status" } });
+    ASSERT_TRUE(s);
+    EXPECT_EQ((*s)["admin"]["reserved_slots"], 2);
+    EXPECT_EQ((*s)["admin"]["who"], "root and the members of " + accounts_->admin_group);
+}
+
+} // namespace
+} // namespace acceld::hardening

@@ -3,6 +3,7 @@
 // stops reading (bounded memory, nobody else affected), 10,000 connect/disconnect cycles (no descriptor
 // or memory left behind), over-long lines, binary garbage, half-open and idle connections.
 #include <csignal>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -315,6 +316,157 @@ TEST(HardeningLoad, HalfOpenAndIdleConnectionsAreHandled)
     ASSERT_TRUE(after);
     EXPECT_EQ((*after)["clients"]["connected"].get<int>(), 2);
     EXPECT_EQ((*after)["clients"]["watching"].get<int>(), 0);
+}
+
+} // namespace
+} // namespace acceld::hardening
+
+namespace acceld::hardening {
+namespace {
+
+// `echo '{"cmd":"watch","rate_hz":5}' | socat -t 3 - UNIX-CONNECT:...`: the end of the requests is not
+// the end of the replies. Before, the daemon closed a half-closed watcher after its WATCH reply.
+TEST(HardeningLoad, HalfClosedWatcherKeepsStreamingUntilItCloses)
+{
+    TempDir dir("halfwatch");
+    auto d = start_daemon(dir, "");
+    Client w = connect_client(*d);
+    ASSERT_TRUE(w.send({ { "cmd", "watch" }, { "rate_hz", 10 } }));
+    w.shutdown_write();
+    int samples = 0;
+    for (int i = 0; i < 60 && samples < 5; ++i) {
+        auto j = w.read_json(3000);
+        ASSERT_TRUE(j) << "the stream ended after " << samples << " samples";
+        samples += (*j)["class"] == "SAMPLE" ? 1 : 0;
+    }
+    EXPECT_EQ(samples, 5);
+    EXPECT_EQ(status_of(*d)["clients"]["watching"], 1);
+    w.close();
+    ::usleep(300000);
+    const json s = status_of(*d);
+    EXPECT_EQ(s["clients"]["watching"], 0);
+    EXPECT_EQ(s["clients"]["connected"], 1);
+}
+
+// `calibrate` then SHUT_WR (a script that sends its request and only listens) keeps its session.
+TEST(HardeningLoad, HalfClosedCalibrationIsNotCancelled)
+{
+    TempDir dir("halfcal");
+    auto d = start_daemon(dir, "");
+    Client c = connect_client(*d);
+    ASSERT_TRUE(c.send({ { "cmd", "calibrate" }, { "dry_run", true } }));
+    c.shutdown_write();
+    int progress = 0;
+    for (int i = 0; i < 20 && progress < 3; ++i) {
+        auto j = c.read_json(5000);
+        ASSERT_TRUE(j) << "no more PROGRESS after " << progress;
+        if ((*j)["class"] == "PROGRESS") {
+            EXPECT_NE((*j)["state"], "cancelled") << j->dump();
+            ++progress;
+        }
+    }
+    EXPECT_EQ(progress, 3);
+    EXPECT_EQ(status_of(*d)["session"]["running"], true);
+}
+
+// One user's idle connections give their slots back; watchers and the calibration's owner stay.
+TEST(HardeningLoad, IdleClientsAreClosedAndWatchersAreNot)
+{
+    TempDir dir("idle");
+    auto d = start_daemon(dir, "[socket]\nidle_timeout_s = 1\n");
+    Client idle = connect_client(*d);
+    Client watcher = connect_client(*d);
+    ASSERT_TRUE(watcher.send({ { "cmd", "watch" }, { "rate_hz", 5 } }));
+    std::optional<json> notice;
+    for (int i = 0; i < 10 && !notice; ++i)
+        notice = idle.read_json(1000);
+    ASSERT_TRUE(notice) << "the idle client was not told";
+    EXPECT_EQ((*notice)["class"], "ERROR");
+    EXPECT_NE((*notice)["message"].get<std::string>().find("idle"), std::string::npos) << notice->dump();
+    EXPECT_FALSE(idle.read_line(2000)) << "the idle connection stayed open";
+    EXPECT_TRUE(idle.eof());
+    // The watcher kept streaming through it.
+    int samples = 0;
+    std::vector<std::string> lines;
+    for (int i = 0; i < 20 && samples < 3; ++i) {
+        auto j = watcher.read_json(2000);
+        ASSERT_TRUE(j);
+        samples += (*j)["class"] == "SAMPLE" ? 1 : 0;
+    }
+    EXPECT_EQ(samples, 3);
+    const json s = status_of(*d);
+    EXPECT_GE(s["clients"]["idle_closed"].get<int>(), 1);
+    EXPECT_EQ(s["config"]["idle_timeout_s"], 1.0);
+}
+
+// A connect/close flood from one client: before, the accept loop ran as long as connections came and
+// the sensor's FIFO overflowed (581-637 device samples lost in 5 s). Accepts are bounded per pass.
+TEST(HardeningLoad, AConnectFloodDoesNotStarveTheSensor)
+{
+    TempDir dir("flood");
+    auto d = start_daemon(dir, "");
+    Client w = connect_client(*d);
+    ASSERT_TRUE(w.send({ { "cmd", "watch" } }));
+    const json before = status_of(*d)["sensor"]["counters"];
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        const int64_t end = monotonic_ns() + 3'000'000'000;
+        while (monotonic_ns() < end) {
+            Client c;
+            (void)c.connect(d->socket_path());
+        }
+        ::_exit(0);
+    }
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    std::vector<std::string> lines;
+    w.drain_lines(lines);
+    const json after = status_of(*d)["sensor"]["counters"];
+    EXPECT_EQ(
+        after["lost_device_samples"].get<uint64_t>() - before["lost_device_samples"].get<uint64_t>(), 0u);
+    EXPECT_EQ(after["overruns"].get<uint64_t>() - before["overruns"].get<uint64_t>(), 0u);
+    EXPECT_GT(status_of(*d)["clients"]["accepted"].get<uint64_t>(), 100u);
+}
+
+} // namespace
+} // namespace acceld::hardening
+
+namespace acceld::hardening {
+namespace {
+
+// The sensor vanishing in the middle of a guided session: before, nothing was said during the outage.
+// Now the owner is told within seconds, and the session goes on when the sensor is back.
+TEST(HardeningSession, TheOwnerIsToldWhenTheSensorVanishesAndTheSessionGoesOn)
+{
+    TempDir dir("vanish");
+    auto d = start_daemon(dir, "");
+    Client owner = connect_client(*d);
+    ASSERT_TRUE(owner.send({ { "cmd", "calibrate" }, { "dry_run", true } }));
+    auto first = owner.read_json(5000);
+    ASSERT_TRUE(first);
+    ASSERT_EQ((*first)["class"], "PROGRESS") << first->dump();
+    Client admin = connect_client(*d);
+    auto fault = admin.request({ { "cmd", "simulate_fault" }, { "fault", "vanish" } });
+    ASSERT_TRUE(fault);
+    ASSERT_EQ((*fault)["class"], "FAULT") << fault->dump();
+    bool told = false;
+    for (int i = 0; i < 20 && !told; ++i) {
+        auto j = owner.read_json(1000);
+        if (j && (*j)["class"] == "PROGRESS")
+            told = (*j)["message"].get<std::string>().find("gone") != std::string::npos;
+    }
+    EXPECT_TRUE(told) << "no PROGRESS said the sensor is gone";
+    auto clear = admin.request({ { "cmd", "simulate_fault" }, { "fault", "clear" } });
+    ASSERT_TRUE(clear);
+    bool asked_again = false;
+    for (int i = 0; i < 30 && !asked_again; ++i) {
+        auto j = owner.read_json(1000);
+        if (j && (*j)["class"] == "PROGRESS")
+            asked_again = (*j)["state"] != "waiting"
+                || (*j)["message"].get<std::string>().find("gone") == std::string::npos;
+    }
+    EXPECT_TRUE(asked_again);
+    EXPECT_EQ(status_of(*d)["session"]["running"], true);
 }
 
 } // namespace
