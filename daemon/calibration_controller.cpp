@@ -208,6 +208,18 @@ void CalibrationController::on_sample(const driver::Sample& s)
         move_simulated_device();
 }
 
+void CalibrationController::sensor_lost(const std::string& why)
+{
+    if (state_ != CalibrationState::kCapturing)
+        return;
+    std::vector<SessionProgress> updates;
+    session_->sensor_lost(why, updates);
+    for (const auto& p : updates)
+        clients_.send(owner_, protocol::to_line(protocol::progress_object(to_wire(p))));
+    if (!updates.empty())
+        clients_.flush(owner_);
+}
+
 void CalibrationController::start_fit()
 {
     state_ = CalibrationState::kFitting;

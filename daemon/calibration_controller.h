@@ -77,6 +77,11 @@ public:
     bool cancel(uint64_t client);
     // The owner's connection closed.
     void client_gone(uint64_t client);
+    // `client` started the session that runs.
+    bool owned_by(uint64_t client) const { return running() && owner_ == client; }
+    // The sensor went absent or its samples stopped while capturing: the session discards what the
+    // outage spoiled and tells the person, once; it asks again when samples come back.
+    void sensor_lost(const std::string& why);
 
     void on_sample(const driver::Sample& s);
     void on_fit_done();
