@@ -3,6 +3,7 @@
 // progress bar for calibrate); --json prints the daemon's objects as they come, one a line.
 #include "cli/client_commands.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <csignal>
@@ -23,6 +24,10 @@ namespace {
 using json = nlohmann::json;
 using protocol::ClientConnection;
 using protocol::Request;
+
+// How long a reply may take: the daemon answers within its event loop's next pass, but a loaded board
+// (a fit running, swapping) may be seconds late.
+constexpr int kReplyTimeoutMs = 5000;
 
 // A request with no fields but its command.
 json request_for(Request::Cmd cmd)
@@ -167,13 +172,29 @@ int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
     if (auto st = s.conn->send(protocol::request_object(req)); !st)
         return report_io(st.error());
     const bool live = !o.json && ::isatty(STDOUT_FILENO);
+    // A sample is due every period of the rate asked for (the daemon's rate, at least 1 Hz, for 0):
+    // silence for three periods beyond the usual reply margin is asked about with `status`, and only a
+    // daemon that does not answer that either ends the watch. A daemon that answers is alive (the
+    // sensor may be absent, or it stalled a while) and the watch goes on.
+    const double period_s = req.rate_hz > 0 ? 1.0 / req.rate_hz : 1.0;
+    const int wait_ms = static_cast<int>(std::min(kReplyTimeoutMs + 3000.0 * period_s, 3.0 * 86400e3));
+    bool asked = false;
+    bool told_silence = false;
     long seen = 0;
     uint64_t dropped = 0;
     while (count <= 0 || seen < count) {
-        auto j = s.conn->next(5000);
+        auto j = s.conn->next(asked ? kReplyTimeoutMs : wait_ms);
         if (!j) {
             if (g_interrupted || j.error().code() == EINTR)
                 break;
+            if (j.error().code() == ETIMEDOUT && !asked) {
+                Request status;
+                status.cmd = Request::Cmd::kStatus;
+                if (auto st = s.conn->send(protocol::request_object(status)); !st)
+                    return report_io(st.error());
+                asked = true;
+                continue;
+            }
             if (live)
                 std::printf("\n");
             return report_io(j.error());
@@ -181,8 +202,19 @@ int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
         const std::string cls = j->value("class", "");
         if (cls == "ERROR")
             return report_error(*j, o, s.conn->last_line());
+        if (cls == "STATUS" && asked) {
+            asked = false;
+            const std::string state = (*j)["sensor"].value("state", std::string("unknown"));
+            if (!told_silence) {
+                std::fprintf(stderr, "%saccelctl: no sample for %.0f s; acceld answers, the sensor is %s\n",
+                    live ? "\n" : "", wait_ms / 1000.0, state.c_str());
+                told_silence = true;
+            }
+            continue;
+        }
         if (cls != "SAMPLE")
             continue;
+        told_silence = false;
         ++seen;
         dropped += j->value("dropped", 0u);
         if (o.json) {
