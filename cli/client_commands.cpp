@@ -299,6 +299,8 @@ int cmd_status(const ClientOptions& o)
     const json& cl = s["clients"];
     std::printf("clients:     %d connected, %d watching (max %d)\n", cl.value("connected", 0),
         cl.value("watching", 0), cl.value("max", 0));
+    if (s.contains("admin") && s["admin"].is_object())
+        std::printf("administer:  %s\n", s["admin"].value("who", std::string("?")).c_str());
     std::printf(
         "samples:     %llu published, %llu lost on the device, %llu gaps, %llu missed by the daemon\n",
         cnt.value("samples", 0ull), cnt.value("lost_device_samples", 0ull), cnt.value("gaps", 0ull),

@@ -2,6 +2,7 @@
 // End-to-end: the real acceld binary on the simulated sensor (or a replayed recording), talked to over
 // its real socket, and the real accelctl. Waits are bounded so that a broken daemon fails, not hangs;
 // nothing asserts on speed.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -105,6 +106,8 @@ TEST(EndToEnd, ReadWatchAndStatusOnTheSimulatedSensor)
     EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 4);
     EXPECT_EQ(run_program({ ACCELCTL_BINARY, "--socket", d.socket(), "status" }, &out), 0);
     EXPECT_NE(out.find("streaming"), std::string::npos) << out;
+    // Who may administer, in words (the test's daemon: admin group acceld-admin, which may not exist).
+    EXPECT_NE(out.find("administer:  root"), std::string::npos) << out;
     EXPECT_EQ(d.stop(), 0);
     EXPECT_FALSE(std::filesystem::exists(d.socket())) << "the socket is removed at exit";
 }
@@ -284,6 +287,20 @@ TEST(EndToEnd, AccelctlExitCodes)
     EXPECT_EQ(
         run_program({ ACCELCTL_BINARY, "--socket", "/tmp/x.sock", "calibrate", "--duration", "5" }, &out),
         64);
+}
+
+// A watch slower than the reply margin: before, accelctl gave up after 5 s ("did not answer in time",
+// exit 69) whatever the rate asked for. One sample every 6 s now arrives and ends the command.
+TEST(EndToEnd, AccelctlWatchWaitsForASlowRate)
+{
+    TestDaemon d({ "--simulate" });
+    ASSERT_TRUE(d.wait_ready()) << d.log();
+    std::string out;
+    EXPECT_EQ(
+        run_program({ ACCELCTL_BINARY, "--socket", d.socket(), "watch", "-n", "2", "--rate", "0.16" }, &out),
+        0)
+        << out;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 2) << out;
 }
 
 // Starts the simulated daemon on `dir`, asks for the calibration in force and expects none applied.
