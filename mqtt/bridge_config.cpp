@@ -10,7 +10,14 @@
 #include <toml++/toml.h>
 #include <unistd.h>
 
+#include "common/regular_file.h"
+
 namespace acceld::mqtt {
+
+namespace {
+constexpr size_t kMaxBridgeConfigBytes = 1u << 20;
+constexpr size_t kMaxPasswordFileBytes = 64u << 10;
+} // namespace
 namespace {
 
 std::string at(const std::string& origin, const toml::source_region& where)
@@ -125,17 +132,17 @@ bool valid_topic_prefix(const std::string& prefix)
 
 Status load_bridge_config(const std::string& path, bool required, BridgeConfig& c)
 {
-    std::ifstream in(path);
-    if (!in) {
-        if (!required && errno == ENOENT)
+    // Like acceld's: a FIFO, a device or a directory in its place is refused, not waited on or read
+    // for ever.
+    auto text = read_regular_file(path, kMaxBridgeConfigBytes);
+    if (!text) {
+        if (!required && text.error().code() == ENOENT)
             return {};
-        return Error::from_errno(errno, "reading " + path);
+        return text.error();
     }
-    std::stringstream ss;
-    ss << in.rdbuf();
     toml::table root;
     try {
-        root = toml::parse(ss.str(), path);
+        root = toml::parse(*text, path);
     } catch (const toml::parse_error& e) {
         return Error(EINVAL, at(path, e.source()) + ": " + std::string(e.description()));
     }
@@ -244,11 +251,10 @@ Status finish_bridge_config(BridgeConfig& c)
 
 Result<std::string> read_password_file(const std::string& path)
 {
-    std::ifstream in(path);
-    if (!in)
-        return Error::from_errno(errno, "reading the password file " + path);
-    std::string line;
-    std::getline(in, line);
+    auto text = read_regular_file(path, kMaxPasswordFileBytes);
+    if (!text)
+        return text.error().with_context("the password file");
+    std::string line = text->substr(0, text->find('\n'));
     if (!line.empty() && line.back() == '\r')
         line.pop_back();
     if (line.empty())

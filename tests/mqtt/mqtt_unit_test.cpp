@@ -8,6 +8,7 @@
 #include <set>
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "mqtt/backoff.h"
@@ -90,6 +91,26 @@ TEST(BridgeConfig, MissingOptionalFileKeepsDefaults)
     BridgeConfig c;
     EXPECT_TRUE(load_bridge_config("/nonexistent/mqtt.toml", false, c));
     EXPECT_FALSE(load_bridge_config("/nonexistent/mqtt.toml", true, c));
+}
+
+// acceld's rule for every file it opens holds for the bridge too: a FIFO (nobody writing) or a directory
+// in place of mqtt.toml or the password file is refused at once. Before, the bridge hung in open().
+TEST(BridgeConfig, AFifoOrADirectoryIsRefusedWithoutBlocking)
+{
+    char tmpl[] = "/tmp/acceld-mqtt-fifo-XXXXXX";
+    ASSERT_NE(::mkdtemp(tmpl), nullptr);
+    const std::string fifo = std::string(tmpl) + "/mqtt.toml";
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    BridgeConfig c;
+    const Status s = load_bridge_config(fifo, false, c);
+    ASSERT_FALSE(s);
+    EXPECT_NE(s.error().message().find("FIFO"), std::string::npos) << s.error().message();
+    auto p = read_password_file(fifo);
+    ASSERT_FALSE(p);
+    EXPECT_NE(p.error().message().find("FIFO"), std::string::npos) << p.error().message();
+    EXPECT_FALSE(load_bridge_config(tmpl, true, c));
+    ::unlink(fifo.c_str());
+    ::rmdir(tmpl);
 }
 
 TEST(BridgeConfig, ErrorsNameTheKeyAndLine)
