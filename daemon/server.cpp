@@ -31,6 +31,7 @@
 #include "calib/reading.h"
 #include "common/unique_fd.h"
 #include "daemon/calibration_controller.h"
+#include "daemon/listener.h"
 #include "daemon/log.h"
 #include "protocol/protocol.h"
 #include "protocol/replies.h"
@@ -52,13 +53,6 @@ using protocol::version_object;
 // How long a fan-out to the watchers runs before the sensor is checked between two of them: a fifth of
 // the FIFO's room beyond the watermark at 3200 Hz (16 samples, 5 ms).
 constexpr int64_t kFanoutSliceNs = 1'000'000;
-// Connections accepted per pass of the event loop: a connect/close flood then costs the sensor at most
-// this many accepts between two of its services.
-constexpr int kAcceptsPerRound = 8;
-// Out of descriptors, the listening socket rests this long before the next accept.
-constexpr int64_t kAcceptBackoffNs = 100'000'000;
-// One log line per kind of accept failure per period, with the count of those it stands for.
-constexpr int64_t kAcceptLogPeriodNs = 10 * kNsPerSecond;
 
 int64_t realtime_ns()
 {
@@ -89,22 +83,6 @@ void drain(int fd)
 {
     uint64_t v = 0;
     while (::read(fd, &v, sizeof v) > 0) { }
-}
-
-Status make_parent_dir(const std::string& path)
-{
-    const size_t slash = path.rfind('/');
-    if (slash == std::string::npos || slash == 0)
-        return {};
-    const std::string dir = path.substr(0, slash);
-    struct stat st { };
-    if (::stat(dir.c_str(), &st) == 0)
-        return S_ISDIR(st.st_mode) ? Status() : Status(Error(ENOTDIR, dir + " is not a directory"));
-    if (auto s = make_parent_dir(dir); !s)
-        return s;
-    if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST)
-        return Error::from_errno(errno, "creating " + dir);
-    return {};
 }
 
 struct Client {
@@ -141,17 +119,11 @@ struct Server::Impl final : CalibrationClients {
     CalibrationStore& store;
 
     UniqueFd epoll;
-    UniqueFd listen_fd;
-    std::string bound_path; // unlinked at exit when we created it
+    std::unique_ptr<Listener> listener;
     UniqueFd signal_fd;
     UniqueFd status_timer;
     UniqueFd watchdog_timer;
-    // Held open so that, out of descriptors, one is left to accept a client and tell it so.
-    UniqueFd spare_fd;
-    bool accepting = true; // the listening socket is in the epoll set
-    int64_t accept_resume_ns = 0;
-    int64_t accept_log_ns = 0; // last accept failure logged
-    uint64_t accept_failures_unlogged = 0;
+    bool accepting = true; // the listening socket is in the epoll set (it rests when out of descriptors)
     uint64_t watchdog_usec = 0;
     std::optional<gid_t> admin_gid;
 
@@ -168,9 +140,7 @@ struct Server::Impl final : CalibrationClients {
 
     // Counters of the daemon itself (the sampler's are in its status).
     uint64_t clients_accepted = 0;
-    uint64_t clients_refused = 0;
     uint64_t clients_idle_closed = 0;
-    uint64_t accept_failures = 0;
     uint64_t messages_dropped = 0;
     uint64_t samples_missed = 0; // overwritten in the ring before the loop read them
     uint64_t samples_published = 0;
@@ -204,71 +174,16 @@ struct Server::Impl final : CalibrationClients {
         return o;
     }
 
-    ~Impl() override
-    {
-        if (!bound_path.empty())
-            ::unlink(bound_path.c_str());
-    }
+    ~Impl() override = default;
 
     // ----- socket -----------------------------------------------------------------------------
 
     Status open_socket()
     {
-        const int n = sd_listen_fds(1);
-        if (n < 0)
-            return Error::from_errno(-n, "sd_listen_fds");
-        if (n > 1)
-            return Error(EINVAL, "systemd passed " + std::to_string(n) + " sockets; acceld takes one");
-        if (n == 1) {
-            const int fd = SD_LISTEN_FDS_START;
-            if (sd_is_socket_unix(fd, SOCK_STREAM, 1, nullptr, 0) <= 0)
-                return Error(EINVAL, "the socket systemd passed is not a listening AF_UNIX stream socket");
-            const int flags = ::fcntl(fd, F_GETFL);
-            ::fcntl(fd, F_SETFL, flags | O_NONBLOCK);
-            ::fcntl(fd, F_SETFD, FD_CLOEXEC);
-            listen_fd.reset(fd);
-            log::info("serving on the socket passed by systemd");
-            return {};
-        }
-        const std::string& path = config.socket.path;
-        if (auto s = make_parent_dir(path); !s)
-            return s.error().with_context("socket " + path);
-        sockaddr_un addr {};
-        addr.sun_family = AF_UNIX;
-        if (path.size() >= sizeof addr.sun_path)
-            return Error(ENAMETOOLONG, "socket path " + path + " is too long");
-        std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
-        UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
-        if (!fd.valid())
-            return Error::from_errno(errno, "socket");
-        struct stat st { };
-        if (::lstat(path.c_str(), &st) == 0) {
-            if (!S_ISSOCK(st.st_mode))
-                return Error(EEXIST, path + " exists and is not a socket; not removing it");
-            // Remove a stale socket only when nothing answers on it.
-            UniqueFd probe(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
-            if (::connect(probe.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0)
-                return Error(EADDRINUSE, "another acceld is already serving on " + path);
-            if (::unlink(path.c_str()) != 0)
-                return Error::from_errno(errno, "removing the stale socket " + path);
-            log::notice("removed a stale socket at " + path);
-        }
-        if (::bind(fd.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0)
-            return Error::from_errno(errno, "binding " + path);
-        bound_path = path;
-        if (::chmod(path.c_str(), config.socket.mode) != 0)
-            return Error::from_errno(errno, "chmod " + path);
-        if (!config.socket.group.empty()) {
-            group* g = ::getgrnam(config.socket.group.c_str());
-            if (g == nullptr)
-                return Error(ENOENT, "socket.group: no group named \"" + config.socket.group + "\"");
-            if (::chown(path.c_str(), static_cast<uid_t>(-1), g->gr_gid) != 0)
-                return Error::from_errno(errno, "chgrp " + config.socket.group + " " + path);
-        }
-        if (::listen(fd.get(), 128) != 0)
-            return Error::from_errno(errno, "listen on " + path);
-        listen_fd = std::move(fd);
-        log::info("serving on " + path);
+        auto l = Listener::open(config.socket);
+        if (!l)
+            return l.error();
+        listener = std::move(*l);
         return {};
     }
 
@@ -287,7 +202,6 @@ struct Server::Impl final : CalibrationClients {
         signal_fd.reset(::signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC));
         if (!signal_fd.valid())
             return Error::from_errno(errno, "signalfd");
-        spare_fd.reset(::open("/dev/null", O_RDONLY | O_CLOEXEC));
         status_timer = make_timer(kNsPerSecond);
         if (!status_timer.valid() || !calibration.valid())
             return Error::from_errno(errno, "timerfd/eventfd");
@@ -303,7 +217,7 @@ struct Server::Impl final : CalibrationClients {
                 log::warning("socket.admin_group: no group named \"" + config.socket.admin_group
                     + "\"; only root may calibrate");
         }
-        for (int fd : { listen_fd.get(), signal_fd.get(), status_timer.get(), calibration.fd(), sensor.fd(),
+        for (int fd : { listener->fd(), signal_fd.get(), status_timer.get(), calibration.fd(), sensor.fd(),
                  watchdog_timer.get() }) {
             if (fd >= 0)
                 add_fd(fd, EPOLLIN);
@@ -338,7 +252,8 @@ struct Server::Impl final : CalibrationClients {
             const bool backlog = cursor < sensor.ring().next_position();
             int timeout = backlog ? 0 : sensor.timeout_ms();
             if (!accepting) {
-                const int resume_ms = static_cast<int>((accept_resume_ns - monotonic_ns()) / 1'000'000) + 1;
+                const int resume_ms
+                    = static_cast<int>((listener->resume_at_ns() - monotonic_ns()) / 1'000'000) + 1;
                 timeout = timeout < 0 ? std::max(resume_ms, 0) : std::min(timeout, std::max(resume_ms, 0));
             }
             const int n = ::epoll_wait(epoll.get(), events, 64, timeout);
@@ -361,8 +276,10 @@ struct Server::Impl final : CalibrationClients {
                     dispatch(events[i]);
             }
             reap();
-            if (!accepting && monotonic_ns() >= accept_resume_ns)
-                resume_accepting();
+            if (!accepting && monotonic_ns() >= listener->resume_at_ns()) {
+                add_fd(listener->fd(), EPOLLIN);
+                accepting = true;
+            }
         }
         sd_notify(0, "STOPPING=1");
         log::info("stopping");
@@ -372,7 +289,7 @@ struct Server::Impl final : CalibrationClients {
     void dispatch(const epoll_event& ev)
     {
         const int fd = ev.data.fd;
-        if (fd == listen_fd.get())
+        if (fd == listener->fd())
             accept_clients();
         else if (fd == signal_fd.get())
             on_signal();
@@ -416,49 +333,47 @@ struct Server::Impl final : CalibrationClients {
 
     void accept_clients()
     {
-        for (int round = 0; round < kAcceptsPerRound; ++round) {
-            UniqueFd fd(::accept4(listen_fd.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));
-            if (!fd.valid()) {
-                if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR || errno == ECONNABORTED)
-                    return;
-                const int e = errno;
-                if ((e == EMFILE || e == ENFILE) && refuse_with_spare())
-                    continue;
-                accept_failed(e);
-                return;
-            }
-            ucred cred {};
-            socklen_t len = sizeof cred;
-            const bool have_cred = ::getsockopt(fd.get(), SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0;
-            const bool admin = have_cred && is_admin(fd.get(), cred);
-            // The last admin_reserve slots are for root and the administrators.
-            const int limit = admin ? config.socket.max_clients : config.socket.max_clients - admin_reserve();
-            if (static_cast<int>(clients.size()) >= limit)
-                purge_hung_up();
-            if (static_cast<int>(clients.size()) >= limit) {
-                refuse(fd.get(),
-                    "too many clients (" + std::to_string(clients.size()) + " of "
-                        + std::to_string(config.socket.max_clients)
-                        + (admin ? "" : ", the rest kept for administrators") + "); try again later");
-                continue;
-            }
-            auto c = std::make_unique<Client>();
-            c->id = next_client_id++;
-            if (have_cred) {
-                c->uid = cred.uid;
-                c->pid = cred.pid;
-            }
-            c->admin = admin;
-            c->last_request_ns = monotonic_ns();
-            const int raw_fd = fd.get();
-            c->fd = std::move(fd);
-            add_fd(raw_fd, EPOLLIN);
-            ++clients_accepted;
-            Client& ref = *c;
-            clients.emplace(raw_fd, std::move(c));
-            send_control(ref, to_line(version_object()));
-            flush(ref);
+        const bool keep
+            = listener->accept_round([this](UniqueFd fd) { admit(std::move(fd)); }, monotonic_ns());
+        if (!keep && accepting) {
+            ::epoll_ctl(epoll.get(), EPOLL_CTL_DEL, listener->fd(), nullptr);
+            accepting = false;
         }
+    }
+
+    void admit(UniqueFd fd)
+    {
+        ucred cred {};
+        socklen_t len = sizeof cred;
+        const bool have_cred = ::getsockopt(fd.get(), SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0;
+        const bool admin = have_cred && is_admin(fd.get(), cred);
+        // The last admin_reserve slots are for root and the administrators.
+        const int limit = admin ? config.socket.max_clients : config.socket.max_clients - admin_reserve();
+        if (static_cast<int>(clients.size()) >= limit)
+            purge_hung_up();
+        if (static_cast<int>(clients.size()) >= limit) {
+            listener->refuse(fd.get(),
+                "too many clients (" + std::to_string(clients.size()) + " of "
+                    + std::to_string(config.socket.max_clients)
+                    + (admin ? "" : ", the rest kept for administrators") + "); try again later");
+            return;
+        }
+        auto c = std::make_unique<Client>();
+        c->id = next_client_id++;
+        if (have_cred) {
+            c->uid = cred.uid;
+            c->pid = cred.pid;
+        }
+        c->admin = admin;
+        c->last_request_ns = monotonic_ns();
+        const int raw_fd = fd.get();
+        c->fd = std::move(fd);
+        add_fd(raw_fd, EPOLLIN);
+        ++clients_accepted;
+        Client& ref = *c;
+        clients.emplace(raw_fd, std::move(c));
+        send_control(ref, to_line(version_object()));
+        flush(ref);
     }
 
     int admin_reserve() const
@@ -466,69 +381,6 @@ struct Server::Impl final : CalibrationClients {
         if (config.socket.admin_group.empty())
             return 0; // everyone administers
         return std::clamp(config.socket.admin_reserve, 0, std::max(config.socket.max_clients - 1, 0));
-    }
-
-    void refuse(int fd, const std::string& why)
-    {
-        ++clients_refused;
-        const std::string line = error_line(ErrorCode::kTooManyClients, why);
-        const ssize_t n = ::send(fd, line.data(), line.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
-        (void)n;
-    }
-
-    // Out of descriptors: the spare one makes room to accept the client waiting, tell it, and close it,
-    // so that it is not left hanging; then the spare is taken back.
-    bool refuse_with_spare()
-    {
-        if (!spare_fd.valid())
-            return false;
-        spare_fd.reset();
-        UniqueFd fd(::accept4(listen_fd.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));
-        const bool accepted = fd.valid();
-        if (accepted)
-            refuse(fd.get(), "the daemon is out of file descriptors; try again later");
-        fd.reset();
-        spare_fd.reset(::open("/dev/null", O_RDONLY | O_CLOEXEC));
-        accept_failed(EMFILE);
-        return accepted && spare_fd.valid();
-    }
-
-    // An accept that failed for want of a resource: the listening socket rests a moment (it would stay
-    // readable and spin the loop), and the failure is logged once per period, with a count.
-    void accept_failed(int e)
-    {
-        ++accept_failures;
-        const int64_t now = monotonic_ns();
-        if (e == EMFILE || e == ENFILE || e == ENOBUFS || e == ENOMEM) {
-            pause_accepting(now + kAcceptBackoffNs);
-        }
-        if (now - accept_log_ns >= kAcceptLogPeriodNs || accept_log_ns == 0) {
-            std::string line = Error::from_errno(e, "accept").message();
-            if (accept_failures_unlogged > 0)
-                line += " (and " + std::to_string(accept_failures_unlogged) + " more since the last report)";
-            log::warning(line + "; clients are refused until descriptors are free");
-            accept_log_ns = now;
-            accept_failures_unlogged = 0;
-        } else {
-            ++accept_failures_unlogged;
-        }
-    }
-
-    void pause_accepting(int64_t until_ns)
-    {
-        accept_resume_ns = until_ns;
-        if (!accepting)
-            return;
-        ::epoll_ctl(epoll.get(), EPOLL_CTL_DEL, listen_fd.get(), nullptr);
-        accepting = false;
-    }
-
-    void resume_accepting()
-    {
-        if (!spare_fd.valid())
-            spare_fd.reset(::open("/dev/null", O_RDONLY | O_CLOEXEC));
-        add_fd(listen_fd.get(), EPOLLIN);
-        accepting = true;
     }
 
     // At the limit, clients that already hung up (their EOF not yet taken from epoll) free their slots.
@@ -1011,9 +863,9 @@ struct Server::Impl final : CalibrationClients {
         r.clients_connected = clients.size();
         r.max_clients = config.socket.max_clients;
         r.clients_accepted = clients_accepted;
-        r.clients_refused = clients_refused;
+        r.clients_refused = listener->refused();
         r.clients_idle_closed = clients_idle_closed;
-        r.accept_failures = accept_failures;
+        r.accept_failures = listener->failures();
         r.admin_group = config.socket.admin_group;
         r.admin_group_exists = admin_gid.has_value();
         r.admin_reserve = admin_reserve();
