@@ -7,6 +7,7 @@ set(daemon_sources
     calibration_session.cpp
     calibration_store.cpp
     config.cpp
+    health_watch.cpp
     listener.cpp
     log.cpp
     sensor_runtime.cpp

@@ -27,10 +27,10 @@
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
 
-#include "calib/calibration_health.h"
 #include "calib/reading.h"
 #include "common/unique_fd.h"
 #include "daemon/calibration_controller.h"
+#include "daemon/health_watch.h"
 #include "daemon/listener.h"
 #include "daemon/log.h"
 #include "protocol/protocol.h"
@@ -150,9 +150,7 @@ struct Server::Impl final : CalibrationClients {
     CalibrationController calibration; // the session, its fit and the hand-over to the store
     // Watches |g| - 1 in the still periods of normal use under the calibration in force; its buffer
     // is sized here, for twice the output rate, so that feeding it allocates nothing.
-    calib::CalibrationHealth health;
-    const calib::CoefficientsFile* health_for = nullptr; // the calibration health watches
-    std::string health_for_created;
+    HealthWatch health;
     std::string last_status_line;
     bool stopping = false;
     bool watchdog_owed = false; // the last watchdog tick found the daemon unhealthy
@@ -162,16 +160,8 @@ struct Server::Impl final : CalibrationClients {
         , sensor(s)
         , store(st)
         , calibration(c, s, st, *this)
-        , health(health_options(c))
+        , health(c)
     {
-    }
-
-    static calib::HealthOptions health_options(const Config& c)
-    {
-        calib::HealthOptions o;
-        o.max_rate_hz = 2.0 * std::max(1, c.sensor.rate_hz);
-        o.window_s = c.calibration.health_window_s;
-        return o;
     }
 
     ~Impl() override = default;
@@ -743,7 +733,8 @@ struct Server::Impl final : CalibrationClients {
         last_sample = s;
         ++samples_published;
         calibration.on_sample(s);
-        watch_health(s);
+        if (health.on_sample(s, store.active()))
+            update_status_line(false);
         if (watchers == 0)
             return;
         sample_line.clear();
@@ -774,47 +765,6 @@ struct Server::Impl final : CalibrationClients {
             c.dropped_pending = 0;
             ++c.sent_samples;
         }
-    }
-
-    // ----- calibration health -------------------------------------------------------------------
-
-    // Feeds the monitor the sample under the calibration in force; a new calibration starts it afresh,
-    // none stops it. A verdict change is logged once and goes out on the next samples and in STATUS.
-    void watch_health(const driver::Sample& s)
-    {
-        const calib::CoefficientsFile* cal = store.active();
-        const double t_s = static_cast<double>(s.mono_ns) / 1e9;
-        if (cal != health_for || (cal && cal->created != health_for_created)) {
-            health_for = cal;
-            health_for_created = cal ? cal->created : std::string();
-            if (cal)
-                health.start(cal->residual_g, t_s);
-            else
-                health.stop();
-        }
-        if (!cal || (s.flags & 1u)) // a saturated block says nothing about |g|
-            return;
-        const Eigen::Vector3d counts(s.counts[0], s.counts[1], s.counts[2]);
-        const auto change = health.add(t_s, cal->coefficients.apply(counts));
-        if (!change)
-            return;
-        const calib::HealthReport& h = change->report;
-        char buf[320];
-        if (change->to == calib::HealthVerdict::kDrifted) {
-            std::snprintf(buf, sizeof buf,
-                "calibration health: drifted: |g| - 1 = %+.1f mg over the last %.0f s of still time, beyond "
-                "the %.1f mg the calibration and the noise explain; run accelctl calibrate",
-                1e3 * h.residual_g.value_or(0), health.options().window_s, 1e3 * h.threshold_g);
-            log::warning(buf);
-        } else {
-            std::snprintf(buf, sizeof buf,
-                "calibration health: %s: |g| - 1 = %+.1f mg over the last %.0f s of still time, within %.1f "
-                "mg",
-                std::string(calib::verdict_name(change->to)).c_str(), 1e3 * h.residual_g.value_or(0),
-                health.options().window_s, 1e3 * h.threshold_g);
-            log::notice(buf);
-        }
-        update_status_line(false);
     }
 
     // ----- calibration (the controller's; the loop gives it clients and samples) ---------------
