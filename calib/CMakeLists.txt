@@ -10,6 +10,7 @@ add_library(acceld_calib STATIC
   six_position.cpp
   procrustes.cpp
   calibrator.cpp
+  pose_design.cpp
   reading.cpp
   coefficients_file.cpp
   svg_report.cpp

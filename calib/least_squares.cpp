@@ -132,6 +132,13 @@ PolishResult polish_levenberg_marquardt(const FitPoints& points, Gauge gauge, co
     return out;
 }
 
+std::vector<double> magnitude_gradient(Gauge gauge, const Coefficients& c, const Vec3& h)
+{
+    VecX row(parameter_count(gauge));
+    jacobian_row(gauge, c, h, row);
+    return { row.data(), row.data() + row.size() };
+}
+
 ParameterErrors standard_errors(
     const FitPoints& points, Gauge gauge, const Coefficients& c, const std::vector<bool>& free)
 {

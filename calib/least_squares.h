@@ -21,6 +21,10 @@ struct PolishResult {
 PolishResult polish_levenberg_marquardt(const FitPoints& points, Gauge gauge, const Coefficients& start,
     int max_iterations = 100, const std::vector<bool>& free = {});
 
+// d|K (h - b)|/dp at the raw point `h`, one entry per parameter of `gauge`: the row of the fit's Jacobian
+// that a sample at h contributes (the design of poses weighs candidates by it).
+std::vector<double> magnitude_gradient(Gauge gauge, const Coefficients& c, const Vec3& h);
+
 struct ParameterErrors {
     std::vector<double> standard_error; // one per parameter of the gauge, sigma^2 (J^T J)^+
     int rank = 0; // numerical rank of the column-scaled Jacobian
