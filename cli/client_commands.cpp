@@ -333,6 +333,29 @@ void print_bar(double fraction, int pose, int poses, const std::string& state, b
     std::fflush(stdout);
 }
 
+// Each parameter's standard error as a multiple of its target (<= 1: met), so that a person sees which
+// one the next pose is for.
+void print_standard_errors(const json& progress)
+{
+    const json& se = progress["standard_errors"];
+    const json target = progress.value("error_targets", json::object());
+    std::string worst;
+    double worst_ratio = 0;
+    std::printf("  standard error / target:");
+    for (const auto& [name, value] : se.items()) {
+        const double t = target.contains(name) ? target[name].get<double>() : 0;
+        const double ratio = t > 0 ? value.get<double>() / t : 0;
+        std::printf(" %s %.2f", name.c_str(), ratio);
+        if (ratio > worst_ratio) {
+            worst_ratio = ratio;
+            worst = name;
+        }
+    }
+    if (worst_ratio > 1)
+        std::printf("  (%s not yet within its target)", worst.c_str());
+    std::printf("\n");
+}
+
 int cmd_calibrate(
     const ClientOptions& o, const std::string& method, bool free, double duration, bool dry_run, int poses)
 {
@@ -397,6 +420,8 @@ int cmd_calibrate(
                 std::printf("%s%s\n", bar_shown && tty ? "\n" : "", message.c_str());
                 bar_shown = false;
             }
+            if (state == "captured" && j->contains("standard_errors"))
+                print_standard_errors(*j);
             if (!instruction.empty() && instruction != last_instruction && state != "fitting"
                 && state != "done") {
                 last_instruction = instruction;
@@ -420,6 +445,16 @@ int cmd_calibrate(
                 j->value("applied", false) ? "applied" : "computed (dry run, not applied)",
                 fit.value("method", "?").c_str(), fit.value("poses", 0), num(fit, "mag_std_before_g"),
                 num(fit, "mag_std_after_g"), num(fit, "rms_g"));
+            if (fit.contains("standard_errors")) {
+                std::printf("standard errors (condition %.3g):", num(fit, "condition"));
+                for (const auto& [name, value] : fit["standard_errors"].items())
+                    std::printf(" %s %.3g", name.c_str(), value.get<double>());
+                const json states = fit.value("parameter_states", json::object());
+                for (const auto& [name, state] : states.items())
+                    if (state != "fitted")
+                        std::printf(" %s %s", name.c_str(), state.get<std::string>().c_str());
+                std::printf("\n");
+            }
             if (!j->value("path", "").empty())
                 std::printf("Saved to %s\n", j->value("path", "").c_str());
             if (fit.contains("warnings")) {
@@ -551,7 +586,9 @@ void add_client_commands(CLI::App& app, ClientOptions& o, int& exit_code)
     cal->add_flag("--free", *free, "collect whatever still orientations you make for --duration seconds");
     cal->add_option("--duration", *duration, "free mode: seconds to collect")->check(CLI::Range(1.0, 3600.0));
     cal->add_flag("--dry-run", *dry, "compute the calibration without applying or saving it");
-    cal->add_option("--poses", *poses, "guided mode: number of orientations (6-26)")
+    cal->add_option("--poses", *poses,
+           "guided mode: exactly this many orientations (6-26); without it the session "
+           "adapts, asking until every standard error meets its target")
         ->check(CLI::Range(6, 26));
     cal->add_flag("--json", o.json, "print the PROGRESS and CALIBRATION objects");
     cal->callback([&o, &exit_code, method, free, duration, dry, poses, cal] {

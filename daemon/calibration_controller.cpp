@@ -23,7 +23,13 @@ int64_t realtime_s()
 
 protocol::Progress to_wire(const SessionProgress& p)
 {
-    return { p.state, p.pose, p.poses, p.fraction, p.instruction, p.message };
+    protocol::Progress w { p.state, p.pose, p.poses, p.fraction, p.instruction, p.message, {}, {}, {} };
+    if (!p.standard_errors.empty()) {
+        w.parameter_names = calib::parameter_names(calib::Gauge::kSymmetric);
+        w.standard_errors = p.standard_errors;
+        w.error_targets = p.error_targets;
+    }
+    return w;
 }
 
 } // namespace
@@ -108,7 +114,9 @@ CalibrationController::StartOutcome CalibrationController::start(
         return StartOutcome::kRefused;
     }
     SessionOptions o;
+    // Asked for a number of poses: exactly that many. Else adaptive, the configured number the most.
     o.poses = r.poses > 0 ? r.poses : cc.poses;
+    o.adaptive = r.poses <= 0;
     o.free = r.free;
     o.duration_s = r.duration_s > 0 ? r.duration_s : cc.free_duration_s;
     o.capture_s = cc.capture_s;

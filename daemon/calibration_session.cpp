@@ -8,6 +8,8 @@
 
 #include <Eigen/Geometry>
 
+#include "calib/least_squares.h"
+
 namespace acceld::daemon {
 namespace {
 
@@ -83,6 +85,9 @@ CalibrationSession::CalibrationSession(SessionOptions options)
     , covered_(standard_pose_targets().size(), false)
 {
     options_.poses = std::clamp(options_.poses, 1, static_cast<int>(standard_pose_targets().size()));
+    options_.min_poses = std::clamp(options_.min_poses, 1, options_.poses);
+    estimate_.K = Eigen::Matrix3d::Identity() / options_.lsb_per_g;
+    update_design();
 }
 
 namespace {
@@ -125,13 +130,19 @@ SessionProgress CalibrationSession::start(int64_t now_ns)
     std::string message = options_.free
         ? "Free calibration: hold the device still in as many different orientations as you can, a few "
           "seconds each."
-        : "Calibration: " + std::to_string(options_.poses) + " orientations, about "
+        : options_.adaptive ? "Calibration: up to " + std::to_string(options_.poses) + " orientations, about "
+            + std::to_string(static_cast<int>(std::lround(options_.capture_s)))
+            + " s still in each, until every parameter's standard error meets its target."
+                            : "Calibration: " + std::to_string(options_.poses) + " orientations, about "
             + std::to_string(static_cast<int>(std::lround(options_.capture_s))) + " s still in each.";
     return progress("waiting", message, 0);
 }
 
 int CalibrationSession::next_target() const
 {
+    if (options_.adaptive && !options_.free && adaptive_next_ >= 0
+        && !covered_[static_cast<size_t>(adaptive_next_)])
+        return adaptive_next_;
     const auto& targets = standard_pose_targets();
     for (size_t i = 0; i < targets.size(); ++i) {
         if (!covered_[i])
@@ -175,6 +186,10 @@ SessionProgress CalibrationSession::progress(
     }
     p.instruction = instruction();
     p.message = std::move(message);
+    if (!standard_errors_.empty()) {
+        p.standard_errors = standard_errors_;
+        p.error_targets = calib::error_targets_in_units(estimate_, options_.targets);
+    }
     return p;
 }
 
@@ -332,7 +347,18 @@ bool CalibrationSession::feed(const driver::Sample& sample, std::vector<SessionP
     rejected_until_moved_ = true;
     state_ = State::kWaiting;
     ++request_generation_;
-    if (!options_.free && static_cast<int>(poses_.size()) >= options_.poses) {
+    update_design();
+    if (!options_.free && options_.adaptive && static_cast<int>(poses_.size()) >= options_.min_poses
+        && !standard_errors_.empty() && calib::meets_targets(estimate_, standard_errors_, options_.targets)) {
+        complete_ = true;
+        state_ = State::kDone;
+        out.push_back(progress("captured",
+            "All " + std::to_string(poses_.size())
+                + " orientations captured: every standard error meets its target.",
+            0));
+        return true;
+    }
+    if (!options_.free && (static_cast<int>(poses_.size()) >= options_.poses || next_target() < 0)) {
         complete_ = true;
         state_ = State::kDone;
         out.push_back(
@@ -341,6 +367,66 @@ bool CalibrationSession::feed(const driver::Sample& sample, std::vector<SessionP
     }
     out.push_back(progress("captured", "Orientation " + std::to_string(poses_.size()) + " captured.", 0));
     return false;
+}
+
+// The estimate, the standard errors and (adaptive) the next pose, from the captures so far.
+void CalibrationSession::update_design()
+{
+    // Noise of one sample along gravity, pooled over the captures; at least the quantisation's
+    // (1/sqrt(12) LSB), so that noise-free counts do not promise infinite precision.
+    double var = 0, n = 0;
+    for (const auto& p : poses_) {
+        const Eigen::Vector3d u = p.mean_counts.normalized();
+        for (const auto& c : p.counts) {
+            const double d = (c - p.mean_counts).dot(u);
+            var += d * d;
+        }
+        n += static_cast<double>(p.counts.size()) - 1;
+    }
+    const double sigma_counts = std::max(n > 0 ? std::sqrt(var / n) : 1.0, 1 / std::sqrt(12.0));
+    sigma_g_ = sigma_counts / options_.lsb_per_g;
+
+    // The estimate: nominal until nine poses determine the fit, then the fit of the capture means.
+    calib::FitPoints means;
+    for (const auto& p : poses_)
+        means.add(p.mean_counts, static_cast<double>(p.counts.size()));
+    Eigen::MatrixXd info = Eigen::MatrixXd::Zero(9, 9);
+    const auto information = [&](const calib::Coefficients& c) {
+        Eigen::MatrixXd f = Eigen::MatrixXd::Zero(9, 9);
+        for (const auto& p : poses_)
+            f += calib::pose_information(
+                c, c.apply(p.mean_counts).normalized(), static_cast<double>(p.counts.size()), sigma_g_);
+        return f;
+    };
+    info = information(estimate_);
+    if (calib::design_standard_errors(info)) {
+        const calib::PolishResult lm
+            = calib::polish_levenberg_marquardt(means, calib::Gauge::kSymmetric, estimate_, 50);
+        if (lm.coefficients.K.allFinite() && lm.coefficients.b.allFinite())
+            estimate_ = lm.coefficients;
+        info = information(estimate_);
+    }
+    standard_errors_ = calib::design_standard_errors(info).value_or(std::vector<double> {});
+
+    if (!options_.adaptive || options_.free)
+        return;
+    // The six faces first: they fix the frame's rotation (which |g| cannot see) and bias and scale; then
+    // the pose that shrinks the covariance most.
+    adaptive_next_ = -1;
+    for (int f = 0; f < 6 && adaptive_next_ < 0; ++f)
+        if (!covered_[static_cast<size_t>(f)])
+            adaptive_next_ = f;
+    if (adaptive_next_ >= 0)
+        return;
+    std::vector<Eigen::Vector3d> dirs;
+    for (const auto& t : standard_pose_targets())
+        dirs.push_back(t.direction);
+    std::vector<bool> available(covered_.size());
+    for (size_t i = 0; i < covered_.size(); ++i)
+        available[i] = !covered_[i];
+    const double period_s = typical_period_ns_ > 0 ? static_cast<double>(typical_period_ns_) / 1e9 : 0.01;
+    adaptive_next_
+        = calib::d_optimal_next(info, estimate_, dirs, available, options_.capture_s / period_s, sigma_g_);
 }
 
 calib::Recording session_recording(const std::vector<CapturedPose>& poses, int rate_hz)
@@ -379,6 +465,9 @@ calib::CalibrationOptions session_fit_options(calib::Method method, uint64_t see
     opts.detection.saturation_low = -full_scale_counts;
     opts.detection.saturation_high = full_scale_counts - 1;
     opts.min_poses = std::min(opts.min_poses, poses);
+    // The session's poses are a design (faces, then edges or the D-optimal pose), not a guess: the count
+    // a recording should have to generalise does not apply; the standard errors say what these determine.
+    opts.recommended_poses = std::min(opts.recommended_poses, std::max<size_t>(poses, 9));
     return opts;
 }
 

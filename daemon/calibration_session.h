@@ -13,13 +13,20 @@
 #include <Eigen/Core>
 
 #include "calib/calibrator.h"
+#include "calib/model.h"
+#include "calib/pose_design.h"
 #include "calib/recording.h"
 #include "driver/sample.h"
 
 namespace acceld::daemon {
 
 struct SessionOptions {
-    int poses = 12; // guided mode: how many distinct poses to capture
+    int poses = 12; // guided mode: how many distinct poses to capture (adaptive: the most)
+    // Adaptive (guided): the six faces, then the D-optimal pose among those left (calib/pose_design.h),
+    // until every standard error meets `targets` (not before `min_poses`) or `poses` are captured.
+    bool adaptive = false;
+    int min_poses = 10; // the nine parameters determined, and one pose more to check the fit against
+    calib::ErrorTargets targets;
     bool free = false; // free mode: whatever still poses come within `duration_s`
     double duration_s = 60;
     double capture_s = 2.5;
@@ -54,6 +61,10 @@ struct SessionProgress {
     double fraction = 0; // 0..1 of the capture phase
     std::string instruction; // what to do next, in words
     std::string message; // what just happened, in words
+    // Each parameter's current standard error and its target, in the fit's units (calib::parameter_names
+    // of the symmetric gauge), once the poses captured determine all of them; empty before.
+    std::vector<double> standard_errors;
+    std::vector<double> error_targets;
 };
 
 class CalibrationSession {
@@ -81,6 +92,11 @@ public:
     int request_generation() const { return request_generation_; }
 
     bool complete() const { return complete_; }
+    // The captures' parameter standard errors (empty until every parameter is determined), the
+    // estimate they are taken at, and the noise of one sample on |g| (g) they assume.
+    const std::vector<double>& standard_errors() const { return standard_errors_; }
+    const calib::Coefficients& estimate() const { return estimate_; }
+    double sigma_g() const { return sigma_g_; }
     const std::vector<CapturedPose>& poses() const { return poses_; }
     const SessionOptions& options() const { return options_; }
 
@@ -92,6 +108,7 @@ private:
     void discard_for_outage(const std::string& what, bool still_gone, std::vector<SessionProgress>& out);
 
     int next_target() const;
+    void update_design();
     std::string instruction() const;
     SessionProgress progress(std::string state, std::string message, double capture_fraction) const;
     bool window_still(double* max_std_counts) const;
@@ -113,6 +130,10 @@ private:
     bool complete_ = false;
     bool lost_ = false;
     int64_t typical_period_ns_ = 0;
+    calib::Coefficients estimate_;
+    std::vector<double> standard_errors_;
+    double sigma_g_ = 0;
+    int adaptive_next_ = -1;
 };
 
 // What a session's fit runs on: the captures one after another, in counts, on a timeline at the

@@ -40,13 +40,37 @@ json file_fields(const calib::CoefficientsFile& f)
     };
 }
 
+// Name -> value for the parameters that have one (as accelctl fit --json writes them).
+json named(const std::vector<const char*>& names, const std::vector<double>& values)
+{
+    json out = json::object();
+    for (size_t i = 0; i < names.size() && i < values.size(); ++i)
+        out[names[i]] = values[i];
+    return out;
+}
+
 json fit_fields(const calib::CalibrationResult& fit)
 {
-    return { { "method", calib::method_name(fit.method) }, { "rms_g", fit.rms }, { "fitness", fit.fitness },
+    json j = { { "method", calib::method_name(fit.method) }, { "rms_g", fit.rms }, { "fitness", fit.fitness },
         { "mag_std_before_g", fit.mag_std_before }, { "mag_std_after_g", fit.mag_std_after },
         { "poses", fit.poses }, { "faces", fit.faces_found }, { "rotation_aligned", fit.rotation_aligned },
         { "static_samples", fit.static_samples }, { "iterations", fit.iterations },
         { "elapsed_s", fit.elapsed_s }, { "warnings", fit.warnings } };
+    // Standard errors of the fitted parameters only; every parameter's state, and why any was held.
+    json se = json::object();
+    json states = json::object();
+    for (size_t i = 0; i < fit.parameter_names.size() && i < fit.standard_errors.size(); ++i) {
+        const auto state
+            = i < fit.parameter_states.size() ? fit.parameter_states[i] : calib::ParameterState::kFitted;
+        states[fit.parameter_names[i]] = calib::parameter_state_name(state);
+        if (state == calib::ParameterState::kFitted)
+            se[fit.parameter_names[i]] = fit.standard_errors[i];
+    }
+    j["standard_errors"] = se;
+    j["parameter_states"] = states;
+    j["condition"] = fit.parameter_condition;
+    j["held_reason"] = fit.held_reason;
+    return j;
 }
 
 } // namespace
@@ -84,9 +108,14 @@ json health_object(const calib::HealthReport& h, double unix_offset_s)
 
 json progress_object(const Progress& p)
 {
-    return { { "class", "PROGRESS" }, { "state", p.state }, { "pose", p.pose }, { "poses", p.poses },
+    json j = { { "class", "PROGRESS" }, { "state", p.state }, { "pose", p.pose }, { "poses", p.poses },
         { "fraction", std::round(p.fraction * 1000) / 1000 }, { "instruction", p.instruction },
         { "message", p.message } };
+    if (!p.standard_errors.empty()) {
+        j["standard_errors"] = named(p.parameter_names, p.standard_errors);
+        j["error_targets"] = named(p.parameter_names, p.error_targets);
+    }
+    return j;
 }
 
 json calibration_object(const CalibrationReply& c)

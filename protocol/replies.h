@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -40,6 +41,11 @@ struct Progress {
     double fraction = 0; // 0..1 of the capture phase (rounded to 0.001 on the wire)
     std::string instruction;
     std::string message;
+    // Each parameter's current standard error and target (same names and units as the fit's
+    // standard_errors), once the poses captured determine every parameter; empty: not written.
+    std::vector<const char*> parameter_names;
+    std::vector<double> standard_errors;
+    std::vector<double> error_targets;
 };
 nlohmann::json progress_object(const Progress& p);
 

@@ -2,6 +2,7 @@
 # daemon_tests: unit tests of the daemon's pieces, and end-to-end tests that start the real acceld (and
 # accelctl) on a temporary socket and state directory with the simulated sensor.
 add_executable(daemon_tests
+  calibration_replies_test.cpp
   calibration_session_test.cpp
   calibration_store_test.cpp
   config_test.cpp

@@ -316,5 +316,103 @@ TEST(CalibrationSession, TheDefaultTwelvePosesDetermineEveryParameterAndNameTheF
     std::printf("\n");
 }
 
+// Runs an adaptive session on a sensor with cross-axis errors whose samples carry `noise` counts per axis
+// (40 Hz): the device is put where the session asks, moved in between.
+struct AdaptiveRun {
+    std::vector<int> asked;
+    std::vector<SessionProgress> out;
+    bool complete = false;
+};
+AdaptiveRun run_adaptive(CalibrationSession& s, double noise, uint64_t seed)
+{
+    Eigen::Matrix3d M;
+    M << 1.03, 0.021, -0.034, 0.045, 0.97, 0.012, -0.018, 0.052, 1.01;
+    M *= 256;
+    const Eigen::Vector3d b(11, -7.5, 31);
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> normal;
+    AdaptiveRun run;
+    run.out.push_back(s.start(1'000'000'000));
+    int64_t t = 1'000'000'000;
+    uint64_t seq = 0;
+    const auto feed = [&](const Eigen::Vector3d& counts) {
+        driver::Sample smp;
+        smp.seq = seq++;
+        smp.mono_ns = t += kPeriodNs;
+        for (int k = 0; k < 3; ++k)
+            smp.counts[static_cast<size_t>(k)] = counts[k] + noise * normal(rng);
+        return s.feed(smp, run.out);
+    };
+    for (int pose = 0; pose < 30 && !run.complete; ++pose) {
+        const auto dir = s.requested_direction();
+        if (!dir)
+            break;
+        const auto& targets = standard_pose_targets();
+        for (size_t i = 0; i < targets.size(); ++i)
+            if (angle_deg(targets[i].direction, *dir) < 1e-6)
+                run.asked.push_back(static_cast<int>(i));
+        for (int i = 0; i < 20; ++i) // moving to it
+            feed(b + M * Eigen::Vector3d(0.3, 0.2, 0.4).normalized()
+                + 40.0 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+        for (int i = 0; i < 160 && !run.complete; ++i) // 4 s still
+            run.complete = feed(b + M * *dir);
+    }
+    return run;
+}
+
+// The adaptive session asks for the six faces (they fix the frame), then for the D-optimal pose among the
+// edges and corners; PROGRESS carries every standard error once nine poses determine them; it stops as
+// soon as all meet their targets (not before ten poses), and the fit of its captures agrees.
+TEST(CalibrationSession, AdaptiveSessionAsksForFacesThenDOptimalPosesAndStopsAtItsTargets)
+{
+    // Quiet with long captures (the targets are met at the tenth pose), and noisy with short ones (more
+    // poses are needed).
+    for (const auto& [noise, capture_s] : { std::pair { 1.0, 2.5 }, std::pair { 2.0, 1.0 } }) {
+        SessionOptions o = options(20);
+        o.adaptive = true;
+        o.capture_s = capture_s;
+        CalibrationSession s(o);
+        const AdaptiveRun run = run_adaptive(s, noise, 21);
+        ASSERT_TRUE(run.complete) << noise;
+        const size_t n = s.poses().size();
+        ASSERT_EQ(run.asked.size(), n);
+        for (int f = 0; f < 6; ++f)
+            EXPECT_EQ(run.asked[static_cast<size_t>(f)], f);
+        for (size_t i = 6; i < n; ++i)
+            EXPECT_GE(run.asked[i], 6);
+        EXPECT_GE(n, 10u);
+        ASSERT_EQ(s.standard_errors().size(), 9u);
+        const bool met = calib::meets_targets(s.estimate(), s.standard_errors(), o.targets);
+        EXPECT_TRUE(met || n == 20u);
+        // Stopped at the first pose that met the targets: the one before did not (or was under ten).
+        for (const auto& p : run.out) {
+            if (p.state != "captured")
+                continue;
+            EXPECT_EQ(p.standard_errors.empty(), p.pose < 9) << p.pose;
+            if (!p.standard_errors.empty() && p.pose >= 10 && static_cast<size_t>(p.pose) < n) {
+                calib::Coefficients c = s.estimate();
+                EXPECT_FALSE(calib::meets_targets(c, p.standard_errors, o.targets)) << p.pose;
+            }
+        }
+        auto result = calib::calibrate(session_recording(s.poses(), 40),
+            session_fit_options(calib::Method::kAutomatic, 1, capture_s, 256, 4096, n));
+        ASSERT_TRUE(result.ok()) << result.error().message();
+        EXPECT_EQ(result->faces_found, 6);
+        EXPECT_EQ(result->poses, n);
+        for (size_t i = 0; i < 9; ++i) {
+            EXPECT_EQ(result->parameter_states[i], calib::ParameterState::kFitted);
+            EXPECT_NEAR(result->standard_errors[i] / s.standard_errors()[i], 1.0, 0.2) << i;
+        }
+        std::printf(
+            "adaptive, noise %.1f counts: %zu poses, max standard error / target %.2f\n", noise, n, [&] {
+                const auto t = calib::error_targets_in_units(s.estimate(), o.targets);
+                double worst = 0;
+                for (size_t i = 0; i < 9; ++i)
+                    worst = std::max(worst, s.standard_errors()[i] / t[i]);
+                return worst;
+            }());
+    }
+}
+
 } // namespace
 } // namespace acceld::daemon

@@ -392,24 +392,48 @@ TEST(EndToEnd, UnattendedCalibrationThroughAccelctlPersistsAndIsLoadedAfterARest
     std::istringstream lines(out);
     for (std::string line; std::getline(lines, line);)
         objects.push_back(json::parse(line));
-    ASSERT_GE(objects.size(), 13u);
+    ASSERT_GE(objects.size(), 11u);
     const json& result = objects.back();
     EXPECT_EQ(result["class"], "CALIBRATION");
     EXPECT_EQ(result["applied"], true);
-    EXPECT_EQ(result["fit"]["poses"], 12);
-    EXPECT_LT(result["fit"]["mag_std_after_g"].get<double>(), 0.005);
-    EXPECT_GT(
-        result["fit"]["mag_std_before_g"].get<double>(), result["fit"]["mag_std_after_g"].get<double>());
+    // Adaptive (no --poses): the six faces, then D-optimal poses until every standard error meets its
+    // target, at least ten and at most the configured twelve.
+    const json& fit = result["fit"];
+    const int poses = fit["poses"].get<int>();
+    EXPECT_GE(poses, 10);
+    EXPECT_LE(poses, 12);
+    EXPECT_EQ(fit["faces"], 6) << "the six faces the session asked for";
+    EXPECT_LT(fit["mag_std_after_g"].get<double>(), 0.005);
+    EXPECT_GT(fit["mag_std_before_g"].get<double>(), fit["mag_std_after_g"].get<double>());
+    EXPECT_LE(fit["condition"].get<double>(), 100.0);
+    ASSERT_EQ(fit["standard_errors"].size(), 9u) << fit;
+    for (const char* name : { "b_x", "b_y", "b_z", "K_00", "K_11", "K_22", "K_01", "K_02", "K_12" }) {
+        EXPECT_GT(fit["standard_errors"][name].get<double>(), 0.0) << name;
+        EXPECT_EQ(fit["parameter_states"][name], "fitted") << name;
+    }
     int captured = 0;
+    const json* last_captured = nullptr;
     for (const auto& o : objects) {
-        if (o["class"] == "PROGRESS" && o["state"] == "captured")
+        if (o["class"] == "PROGRESS" && o["state"] == "captured") {
             ++captured;
+            // Standard errors from the ninth pose on, when the captures determine every parameter.
+            EXPECT_EQ(o.contains("standard_errors"), o["pose"].get<int>() >= 9) << o;
+            last_captured = &o;
+        }
         if (o["class"] == "PROGRESS") {
             EXPECT_GE(o["fraction"].get<double>(), 0.0);
             EXPECT_LE(o["fraction"].get<double>(), 1.0);
         }
     }
-    EXPECT_EQ(captured, 12);
+    EXPECT_EQ(captured, poses);
+    ASSERT_TRUE(last_captured && last_captured->contains("standard_errors"));
+    if (poses < 12) { // stopped early: every standard error met its target
+        for (const auto& [name, se] : (*last_captured)["standard_errors"].items())
+            EXPECT_LE(se.get<double>(), (*last_captured)["error_targets"][name].get<double>()) << name;
+    }
+    // The fit's own standard errors agree with those the session designed with.
+    for (const auto& [name, se] : (*last_captured)["standard_errors"].items())
+        EXPECT_NEAR(fit["standard_errors"][name].get<double>() / se.get<double>(), 1.0, 0.3) << name;
     EXPECT_NE(objects.front()["instruction"].get<std::string>().find("face up"), std::string::npos);
 
     // Its file, on disk, loads strictly and names this sensor.
@@ -417,7 +441,7 @@ TEST(EndToEnd, UnattendedCalibrationThroughAccelctlPersistsAndIsLoadedAfterARest
     ASSERT_TRUE(file.ok()) << file.error().message();
     EXPECT_EQ(file->sensor.devid, 0xE5);
     EXPECT_EQ(file->sensor.range_g, 2);
-    EXPECT_EQ(file->poses, 12u);
+    EXPECT_EQ(file->poses, static_cast<size_t>(poses));
 
     // A second session while none runs is fine; two at once are not.
     TestClient a(d.socket());
