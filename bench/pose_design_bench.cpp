@@ -17,8 +17,8 @@ namespace {
 using namespace acceld;
 
 constexpr int kRateHz = 40; // the daemon's default output rate
-constexpr double kCaptureS = 2.5; // and capture time
 constexpr int kSensors = 20;
+double g_capture_s = 2.5; // the daemon's default capture time
 
 struct Run {
     size_t poses = 0;
@@ -58,7 +58,7 @@ Run run_session(const daemon::SessionOptions& options, const sim::ErrorModel& mo
             break;
         for (int i = 0; i < kRateHz; ++i)
             feed(Eigen::Vector3d(0.3, 0.2, 0.9).normalized(), 30.0);
-        for (int i = 0; i < 2 * kCaptureS * kRateHz && !done; ++i)
+        for (int i = 0; i < 2 * g_capture_s * kRateHz && !done; ++i)
             done = feed(*dir, 0.0);
     }
     return { session.poses().size(), session.standard_errors(), session.estimate() };
@@ -79,19 +79,22 @@ calib::ErrorTargets reached(const Run& r)
 
 } // namespace
 
-int main()
+void compare(double noise_factor, double capture_s)
 {
-    std::printf("%d simulated ADXL345s (paper-like errors, datasheet noise at %d Hz), %.1f s captures\n",
-        kSensors, kRateHz, kCaptureS);
+    g_capture_s = capture_s;
+    std::printf(
+        "\n%d simulated ADXL345s (paper-like errors, %.0fx the datasheet noise at %d Hz), %.1f s captures\n",
+        kSensors, noise_factor, kRateHz, g_capture_s);
     std::printf("%-6s | %-28s | %-22s | %-22s\n", "sensor", "fixed 12: bias mg scale% cross%",
         "adaptive, same errors", "adaptive, default");
     std::vector<size_t> same, deflt;
     std::vector<double> fixed_ratio;
     for (int k = 0; k < kSensors; ++k) {
         const uint64_t seed = 1000 + static_cast<uint64_t>(k);
-        const sim::ErrorModel model = sim::ErrorModel::paper_like(seed);
+        sim::ErrorModel model = sim::ErrorModel::paper_like(seed);
+        model.noise_rms_100hz *= noise_factor;
         daemon::SessionOptions fixed;
-        fixed.capture_s = kCaptureS;
+        fixed.capture_s = g_capture_s;
         fixed.lsb_per_g = 256;
         fixed.poses = 12;
         const Run f = run_session(fixed, model, seed);
@@ -135,5 +138,11 @@ int main()
     std::printf("\nadaptive poses for the default targets (1 mg, 0.1 %%, 1 mrad; at least 10): ");
     summary(deflt);
     std::printf("\n");
+}
+
+int main()
+{
+    compare(1, 2.5); // the datasheet's part, the daemon's defaults
+    compare(4, 1.0); // a noisy part (or mount), short captures
     return 0;
 }
