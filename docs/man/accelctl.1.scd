@@ -56,8 +56,10 @@ opens the sensor's I2C bus directly, and *fit* calibrates from a recording file.
 *calibrate* [*--method* _METHOD_] [*--poses* _N_] [*--free* [*--duration* _S_]] [*--dry-run*]
 	Run a calibration session on the daemon. In guided mode (the default) the daemon asks for one
 	orientation after another, and *accelctl* prints each instruction and a progress bar: hold the
-	sensor still in each until it is captured. *--poses* sets the number of orientations (6 to 26;
-	default *calibration.poses*). *--free* collects whatever still orientations are made for
+	sensor still in each until it is captured. Without *--poses* the session adapts: after the six
+	faces it asks for the orientation that determines the parameters best, prints each parameter's
+	standard error against its target, and stops when all meet them (at most *calibration.poses*).
+	*--poses* asks for exactly that many orientations (6 to 26). *--free* collects whatever still orientations are made for
 	*--duration* seconds (1 to 3600; default *calibration.free_duration_s*). *--method* is *auto*
 	(the default), *pso*, *pso12* or *six-position*. *--dry-run* computes the calibration and prints
 	it without applying or saving it. Ctrl-C cancels the session on the daemon. Only root and the

@@ -117,7 +117,10 @@ The daemon reads the file when it starts: after a change, *systemctl restart acc
 # [calibration]
 
 *poses* = 12
-	Orientations a guided session asks for (6 to 26): the six faces first, then edges, then corners.
+	The most orientations a guided session asks for (6 to 26): the six faces first, then each time the
+	edge or corner that shrinks the parameters' covariance most, until every standard error meets its
+	target (bias 1 mg, scale 0.1 %, cross terms 1 mrad; at least ten poses). A request with *poses*
+	(*accelctl calibrate --poses* _N_) asks for exactly _N_: the faces, then edges, then corners.
 
 *capture_s* = 2.5
 	Seconds of still data captured in each orientation (0.2 to 60).
