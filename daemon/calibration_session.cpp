@@ -390,7 +390,6 @@ void CalibrationSession::update_design()
     calib::FitPoints means;
     for (const auto& p : poses_)
         means.add(p.mean_counts, static_cast<double>(p.counts.size()));
-    Eigen::MatrixXd info = Eigen::MatrixXd::Zero(9, 9);
     const auto information = [&](const calib::Coefficients& c) {
         Eigen::MatrixXd f = Eigen::MatrixXd::Zero(9, 9);
         for (const auto& p : poses_)
@@ -398,7 +397,7 @@ void CalibrationSession::update_design()
                 c, c.apply(p.mean_counts).normalized(), static_cast<double>(p.counts.size()), sigma_g_);
         return f;
     };
-    info = information(estimate_);
+    Eigen::MatrixXd info = information(estimate_);
     if (calib::design_standard_errors(info)) {
         const calib::PolishResult lm
             = calib::polish_levenberg_marquardt(means, calib::Gauge::kSymmetric, estimate_, 50);
