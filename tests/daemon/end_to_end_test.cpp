@@ -361,6 +361,12 @@ std::vector<json> still_samples_through_poses(TestDaemon& d)
             break;
         while (auto s = watcher.next(1))
             samples.push_back(*s);
+        if (p->value("class", "") == "ERROR")
+            ADD_FAILURE() << *p;
+        if (p->value("class", "") == "CALIBRATION") {
+            // A number of poses asked for: exactly that many, not the adaptive session.
+            EXPECT_EQ((*p)["fit"]["poses"], 8) << *p;
+        }
         if (p->value("class", "") == "CALIBRATION" || p->value("class", "") == "ERROR")
             break;
     }
