@@ -12,15 +12,15 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cli/exit_codes.h"
 #include "calib/calibrator.h"
 #include "calib/coefficients_file.h"
 #include "calib/svg_report.h"
+#include "cli/exit_codes.h"
 #include "common/regular_file.h"
+#include "protocol/replies.h"
 
 namespace acceld::cli {
 namespace {
-
 
 struct FitArgs {
     std::string input;
@@ -57,18 +57,7 @@ nlohmann::json result_json(const calib::CalibrationResult& r)
     j["saturated"] = r.saturated;
     j["units"] = calib::units_name(r.units);
     j["raw_per_g"] = r.raw_per_g;
-    // Standard errors of the fitted parameters only; held ones are listed with what held them.
-    nlohmann::json se = nlohmann::json::object();
-    nlohmann::json states = nlohmann::json::object();
-    for (size_t i = 0; i < r.standard_errors.size() && i < r.parameter_names.size(); ++i) {
-        const auto state
-            = i < r.parameter_states.size() ? r.parameter_states[i] : calib::ParameterState::kFitted;
-        states[r.parameter_names[i]] = calib::parameter_state_name(state);
-        if (state == calib::ParameterState::kFitted)
-            se[r.parameter_names[i]] = r.standard_errors[i];
-    }
-    j["standard_errors"] = se;
-    j["parameter_states"] = states;
+    protocol::add_parameter_errors(j, r);
     j["undetermined_combinations"] = std::max(0, r.parameters - r.jacobian_rank);
     j["held_reason"] = r.held_reason;
     j["jacobian_rank"] = r.jacobian_rank;
@@ -211,8 +200,8 @@ int run_fit(const FitArgs& args)
 
     std::vector<std::pair<calib::Method, Result<calib::CalibrationResult>>> rows;
     const std::vector<calib::Method> methods = args.compare
-        ? std::vector<calib::Method> { calib::Method::kSixPosition, calib::Method::kPso, calib::Method::kPso12,
-              calib::Method::kAutomatic }
+        ? std::vector<calib::Method> { calib::Method::kSixPosition, calib::Method::kPso,
+              calib::Method::kPso12, calib::Method::kAutomatic }
         : std::vector<calib::Method> { *method };
     for (calib::Method m : methods) {
         options.method = m;

@@ -134,7 +134,9 @@ Status load_bridge_config(const std::string& path, bool required, BridgeConfig& 
 {
     // Like acceld's: a FIFO, a device or a directory in its place is refused, not waited on or read
     // for ever.
-    auto text = read_regular_file(path, kMaxBridgeConfigBytes);
+    // /dev/null is the usual "no settings file": the defaults and the flags alone.
+    auto text = path == "/dev/null" ? Result<std::string>(std::string())
+                                    : read_regular_file(path, kMaxBridgeConfigBytes);
     if (!text) {
         if (!required && text.error().code() == ENOENT)
             return {};

@@ -49,13 +49,10 @@ json named(const std::vector<const char*>& names, const std::vector<double>& val
     return out;
 }
 
-json fit_fields(const calib::CalibrationResult& fit)
+} // namespace
+
+void add_parameter_errors(json& j, const calib::CalibrationResult& fit)
 {
-    json j = { { "method", calib::method_name(fit.method) }, { "rms_g", fit.rms }, { "fitness", fit.fitness },
-        { "mag_std_before_g", fit.mag_std_before }, { "mag_std_after_g", fit.mag_std_after },
-        { "poses", fit.poses }, { "faces", fit.faces_found }, { "rotation_aligned", fit.rotation_aligned },
-        { "static_samples", fit.static_samples }, { "iterations", fit.iterations },
-        { "elapsed_s", fit.elapsed_s }, { "warnings", fit.warnings } };
     // Standard errors of the fitted parameters only; every parameter's state, and why any was held.
     json se = json::object();
     json states = json::object();
@@ -68,6 +65,18 @@ json fit_fields(const calib::CalibrationResult& fit)
     }
     j["standard_errors"] = se;
     j["parameter_states"] = states;
+}
+
+namespace {
+
+json fit_fields(const calib::CalibrationResult& fit)
+{
+    json j = { { "method", calib::method_name(fit.method) }, { "rms_g", fit.rms }, { "fitness", fit.fitness },
+        { "mag_std_before_g", fit.mag_std_before }, { "mag_std_after_g", fit.mag_std_after },
+        { "poses", fit.poses }, { "faces", fit.faces_found }, { "rotation_aligned", fit.rotation_aligned },
+        { "static_samples", fit.static_samples }, { "iterations", fit.iterations },
+        { "elapsed_s", fit.elapsed_s }, { "warnings", fit.warnings } };
+    add_parameter_errors(j, fit);
     j["condition"] = fit.parameter_condition;
     j["held_reason"] = fit.held_reason;
     return j;

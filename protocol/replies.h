@@ -72,6 +72,10 @@ struct SessionReport {
     bool dry_run = false;
     std::string method;
 };
+// A fit's "standard_errors" (fitted parameters only, by name) and "parameter_states" ("fitted", "held",
+// "undetermined"), added to `j`: written the same in CALIBRATION's fit and in `accelctl fit --json`.
+void add_parameter_errors(nlohmann::json& j, const calib::CalibrationResult& fit);
+
 struct StatusReport {
     double uptime_s = 0;
     bool simulated = false;
