@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Calibration health end to end: the real acceld on the simulated sensor with its true calibration in
 // force says ok, then drifted once the simulated offset moves by 20 mg along gravity; STATUS, SAMPLE,
 // the log and accelctl status all say so.
