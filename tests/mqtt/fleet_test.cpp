@@ -8,6 +8,7 @@
 #include <cmath>
 #include <csignal>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -64,13 +65,16 @@ TEST(Fleet, SixteenBoardsThroughKillAndBrokerRestart)
     for (int i = 0; i < kBoards; ++i) {
         const Board& b = *boards[static_cast<size_t>(i)];
         const double rate = kRates[i % 4];
-        uint64_t last_seq = 0;
+        // The daemon's first sample is seq 0: a bridge that connected before it may publish it.
+        std::optional<uint64_t> last_seq;
         int n = 0;
         for (const auto& m : sub.on(b.prefix() + "/tilt")) {
             const json t = parse(m);
             ASSERT_TRUE(t.is_object());
             const uint64_t seq = t["seq"].get<uint64_t>();
-            EXPECT_GT(seq, last_seq) << b.id() << ": seq must increase";
+            if (last_seq) {
+                EXPECT_GT(seq, *last_seq) << b.id() << ": seq must increase";
+            }
             last_seq = seq;
             if (m.received >= t0 && m.received < t1)
                 ++n;
