@@ -395,6 +395,9 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
                 return v >= 4096 && v <= (64 << 20) ? "" : "must be between 4096 and 67108864";
             })))
             return s.error();
+        if (!(s = t.read("max_native_watchers", c.max_native_watchers,
+                  [](int v) { return v >= 0 && v <= 64 ? "" : "must be between 0 and 64"; })))
+            return s.error();
         if (!(s = t.finish()))
             return s.error();
         c.max_line_bytes = static_cast<size_t>(line);

@@ -52,6 +52,8 @@ struct SocketConfig {
     double idle_timeout_s = 300;
     size_t max_line_bytes = 4096;
     size_t client_queue_bytes = 256 * 1024;
+    // Clients that may watch the device samples at the native rate (watch "native") at once; 0: none.
+    int max_native_watchers = 4;
 };
 
 struct CalibrationConfig {

@@ -22,6 +22,8 @@ struct SensorRuntime::Impl {
     Config config;
     MonotonicClock clock;
     std::unique_ptr<RingBuffer<driver::Sample>> ring;
+    std::unique_ptr<RingBuffer<driver::DeviceSample>> device_ring;
+    bool device_tap = false;
     SensorSource source;
     std::unique_ptr<driver::Sampler> sampler;
     uint64_t seen = 0; // ring position after the last service()
@@ -60,6 +62,9 @@ Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& confi
     impl->sampler = std::make_unique<driver::Sampler>(
         *impl->source.bus, sc, impl->clock, *impl->ring, impl->source.interrupt);
     impl->seen = impl->ring->next_position();
+    const double averaging = std::max(1.0, std::ceil(impl->sampler->plan().averaging));
+    impl->device_ring = std::make_unique<RingBuffer<driver::DeviceSample>>(
+        config.sensor.ring_capacity * static_cast<size_t>(averaging));
     return std::unique_ptr<SensorRuntime>(new SensorRuntime(std::move(impl)));
 }
 
@@ -128,6 +133,22 @@ const RingBuffer<driver::Sample>& SensorRuntime::ring() const
     return *impl_->ring;
 }
 
+void SensorRuntime::set_device_tap(bool on)
+{
+    impl_->device_tap = on;
+    impl_->sampler->tap_device_samples(on ? impl_->device_ring.get() : nullptr);
+}
+
+bool SensorRuntime::device_tap() const
+{
+    return impl_->device_tap;
+}
+
+const RingBuffer<driver::DeviceSample>& SensorRuntime::device_ring() const
+{
+    return *impl_->device_ring;
+}
+
 calib::SensorIdentity SensorRuntime::identity() const
 {
     const driver::SamplerStatus st = impl_->sampler->status();
@@ -159,6 +180,11 @@ bool SensorRuntime::data_stuck() const
 double SensorRuntime::output_hz() const
 {
     return impl_->config.sensor.rate_hz;
+}
+
+double SensorRuntime::native_hz() const
+{
+    return impl_->sampler->plan().native_hz;
 }
 
 bool SensorRuntime::simulated() const

@@ -52,6 +52,12 @@ public:
     bool service();
 
     const RingBuffer<driver::Sample>& ring() const;
+    // Every device sample at the native rate, unaveraged, while the tap is on (off at start, so that
+    // a daemon nobody asks for them pays nothing per device sample). The ring holds as long a time as
+    // ring(): sensor.ring_capacity times the averaging.
+    void set_device_tap(bool on);
+    bool device_tap() const;
+    const RingBuffer<driver::DeviceSample>& device_ring() const;
 
     // The sampler's state and counters, and the configuration in force.
     nlohmann::json status_json() const;
@@ -61,6 +67,7 @@ public:
     bool absent() const;
     bool data_stuck() const; // samples flow but repeat one value (driver::SamplerStatus::data_stuck)
     double output_hz() const;
+    double native_hz() const; // the device's output data rate (0: an invalid rate, never streams)
 
     // The simulated device (--simulate, --replay): turn it to a pose, start the replay.
     bool simulated() const;

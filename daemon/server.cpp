@@ -96,6 +96,7 @@ struct Client {
     bool dead = false;
     bool watching = false;
     bool raw = false;
+    bool native = false; // watching RAW device samples instead of SAMPLE
     double rate_hz = 0;
     int64_t next_due_ns = 0;
     uint64_t dropped_pending = 0;
@@ -129,7 +130,8 @@ struct Server::Impl final : CalibrationClients {
 
     std::unordered_map<int, std::unique_ptr<Client>> clients;
     uint64_t next_client_id = 1;
-    int watchers = 0;
+    int watchers = 0; // SAMPLE watchers
+    int native_watchers = 0; // RAW watchers; the sensor's device tap is on while there are any
 
     uint64_t cursor = 0;
     std::optional<driver::Sample> last_sample;
@@ -137,6 +139,8 @@ struct Server::Impl final : CalibrationClients {
     int64_t start_mono_ns = 0;
     std::string sample_line; // reused buffers: one formatting per sample
     std::string raw_line;
+    uint64_t device_cursor = 0; // next position to read in the sensor's device ring
+    std::string native_line;
 
     // Counters of the daemon itself (the sampler's are in its status).
     uint64_t clients_accepted = 0;
@@ -144,6 +148,8 @@ struct Server::Impl final : CalibrationClients {
     uint64_t messages_dropped = 0;
     uint64_t samples_missed = 0; // overwritten in the ring before the loop read them
     uint64_t samples_published = 0;
+    uint64_t raw_missed = 0; // device samples overwritten in the device ring before the loop read them
+    uint64_t raw_published = 0;
     uint64_t bad_requests = 0;
     uint64_t requests = 0;
 
@@ -239,7 +245,7 @@ struct Server::Impl final : CalibrationClients {
         epoll_event events[64];
         while (!stopping) {
             // Samples taken during the last fan-out (see publish) go out without waiting.
-            const bool backlog = cursor < sensor.ring().next_position();
+            const bool backlog = samples_waiting();
             int timeout = backlog ? 0 : sensor.timeout_ms();
             if (!accepting) {
                 const int resume_ms
@@ -259,7 +265,7 @@ struct Server::Impl final : CalibrationClients {
                 events, events + n, [&](const epoll_event& e) { return e.data.fd == sensor.fd(); });
             if (sensor_event || n == 0 || sensor.timeout_ms() == 0)
                 sensor.service();
-            if (cursor < sensor.ring().next_position())
+            if (samples_waiting())
                 publish();
             for (int i = 0; i < n; ++i) {
                 if (events[i].data.fd != sensor.fd())
@@ -414,9 +420,7 @@ struct Server::Impl final : CalibrationClients {
         if (c.dead)
             return;
         c.dead = true;
-        if (c.watching)
-            --watchers;
-        c.watching = false;
+        stop_watch(c);
         ::epoll_ctl(epoll.get(), EPOLL_CTL_DEL, c.fd.get(), nullptr);
         calibration.client_gone(c.id);
     }
@@ -592,19 +596,9 @@ struct Server::Impl final : CalibrationClients {
         case Request::Cmd::kRead:
             return do_read(c);
         case Request::Cmd::kWatch:
-            if (!c.watching)
-                ++watchers;
-            c.watching = true;
-            c.raw = r.raw;
-            c.rate_hz = r.rate_hz;
-            c.next_due_ns = 0;
-            send_control(c, to_line(protocol::watch_object(r.rate_hz, r.raw)));
-            sensor.start_replay();
-            return;
+            return start_watch(c, r);
         case Request::Cmd::kUnwatch:
-            if (c.watching)
-                --watchers;
-            c.watching = false;
+            stop_watch(c);
             send_control(c, to_line(protocol::unwatch_object()));
             return;
         case Request::Cmd::kStatus:
@@ -645,6 +639,58 @@ struct Server::Impl final : CalibrationClients {
                     r.fault == "drift" ? std::optional<protocol::DriftFault>({ r.axis, r.offset_g })
                                        : std::nullopt)));
         }
+    }
+
+    // A client watches one stream, SAMPLE or RAW; a new watch replaces the one it had. RAW runs at the
+    // device's native rate, so only socket.max_native_watchers clients may have it at once.
+    void start_watch(Client& c, const Request& r)
+    {
+        if (r.native && !(c.watching && c.native)) {
+            const int limit = config.socket.max_native_watchers;
+            if (limit == 0)
+                return send_control(c,
+                    error_line(ErrorCode::kUnavailable,
+                        "native watches are disabled here (socket.max_native_watchers = 0)"));
+            if (native_watchers >= limit)
+                return send_control(c,
+                    error_line(ErrorCode::kBusy,
+                        "native watch refused: " + std::to_string(native_watchers) + " of "
+                            + std::to_string(limit)
+                            + " native watchers already streaming (socket.max_native_watchers); try again "
+                              "later"));
+        }
+        stop_watch(c);
+        c.watching = true;
+        c.native = r.native;
+        c.raw = r.raw;
+        c.rate_hz = r.rate_hz;
+        c.next_due_ns = 0;
+        if (!c.native) {
+            ++watchers;
+            send_control(c, to_line(protocol::watch_object(r.rate_hz, r.raw)));
+        } else {
+            if (native_watchers++ == 0) {
+                // The ring holds whatever a previous tap left: start after it.
+                device_cursor = sensor.device_ring().next_position();
+                sensor.set_device_tap(true);
+            }
+            send_control(c,
+                to_line(protocol::watch_object(protocol::NativeWatch {
+                    sensor.native_hz(), lsb_per_g, config.sensor.range_g, config.sensor.full_resolution })));
+        }
+        sensor.start_replay();
+    }
+
+    void stop_watch(Client& c)
+    {
+        if (!c.watching)
+            return;
+        if (!c.native)
+            --watchers;
+        else if (--native_watchers == 0)
+            sensor.set_device_tap(false);
+        c.watching = false;
+        c.native = false;
     }
 
     void deny(Client& c, const char* what)
@@ -691,6 +737,12 @@ struct Server::Impl final : CalibrationClients {
         return r;
     }
 
+    bool samples_waiting() const
+    {
+        return cursor < sensor.ring().next_position()
+            || (native_watchers > 0 && device_cursor < sensor.device_ring().next_position());
+    }
+
     void publish()
     {
         const auto& ring = sensor.ring();
@@ -711,6 +763,8 @@ struct Server::Impl final : CalibrationClients {
             handle_sample(s, unix_offset);
             any = true;
         }
+        if (native_watchers > 0)
+            any = publish_device_samples(unix_offset) || any;
         if (!any)
             return;
         // A fan-out that runs long (many watchers, a high rate, a send that stalls on a busy machine) does
@@ -728,6 +782,55 @@ struct Server::Impl final : CalibrationClients {
         }
     }
 
+    // The device tap's samples, each formatted once, to the native watchers. A sample lost before it
+    // was read (the ring lapped the loop) or dropped for a slow client shows as a jump in seq.
+    bool publish_device_samples(int64_t unix_offset)
+    {
+        const auto& ring = sensor.device_ring();
+        const uint64_t head = ring.next_position();
+        const uint64_t oldest = ring.oldest_position();
+        if (device_cursor < oldest) {
+            raw_missed += oldest - device_cursor;
+            device_cursor = oldest;
+        }
+        bool any = false;
+        for (; device_cursor < head; ++device_cursor) {
+            driver::DeviceSample d;
+            if (ring.read(device_cursor, d) != RingBuffer<driver::DeviceSample>::ReadResult::kOk) {
+                ++raw_missed;
+                continue;
+            }
+            protocol::RawReading r;
+            r.seq = d.seq;
+            r.mono_s = static_cast<double>(d.mono_ns) / 1e9;
+            r.unix_s = static_cast<double>(d.mono_ns + unix_offset) / 1e9;
+            r.raw = { d.counts[0], d.counts[1], d.counts[2] };
+            r.rate_hz = sensor.native_hz();
+            r.lsb_per_g = lsb_per_g;
+            r.flags = d.flags;
+            native_line.clear();
+            protocol::append_raw_open(native_line, r);
+            ++raw_published;
+            any = true;
+            for (auto& [fd, cp] : clients) {
+                Client& c = *cp;
+                if (!c.watching || !c.native || c.dead)
+                    continue;
+                if (c.pending() + native_line.size() + 32 > config.socket.client_queue_bytes) {
+                    ++c.dropped_pending;
+                    ++c.dropped_total;
+                    ++messages_dropped;
+                    continue;
+                }
+                c.out += native_line;
+                close_sample(c.out, c.dropped_pending);
+                c.dropped_pending = 0;
+                ++c.sent_samples;
+            }
+        }
+        return any;
+    }
+
     void handle_sample(const driver::Sample& s, int64_t unix_offset)
     {
         last_sample = s;
@@ -742,7 +845,7 @@ struct Server::Impl final : CalibrationClients {
         const int64_t tolerance = static_cast<int64_t>(0.25e9 / std::max(1, config.sensor.rate_hz));
         for (auto& [fd, cp] : clients) {
             Client& c = *cp;
-            if (!c.watching || c.dead)
+            if (!c.watching || c.dead || c.native)
                 continue;
             if (c.rate_hz > 0) {
                 if (s.mono_ns + tolerance < c.next_due_ns)
@@ -800,8 +903,13 @@ struct Server::Impl final : CalibrationClients {
     json status_json() const
     {
         protocol::StatusReport r;
-        for (const auto& [fd, c] : clients)
+        for (const auto& [fd, c] : clients) {
             r.clients_watching += c->watching ? 1 : 0;
+            r.clients_native += c->watching && c->native ? 1 : 0;
+        }
+        r.max_native_watchers = config.socket.max_native_watchers;
+        r.raw_published = raw_published;
+        r.raw_missed_by_daemon = raw_missed;
         r.uptime_s = static_cast<double>(monotonic_ns() - start_mono_ns) / 1e9;
         r.simulated = sensor.simulated() || sensor.replaying();
         r.rate_hz = config.sensor.rate_hz;

@@ -22,4 +22,14 @@ struct Sample {
 };
 static_assert(std::is_trivially_copyable_v<Sample>);
 
+// One device sample as the ADXL345 delivered it, at its native rate, before any averaging: what the
+// sampler's device tap (Sampler::tap_device_samples) publishes for noise measurements.
+struct DeviceSample {
+    uint64_t seq = 0; // device sample number; advances past lost samples, so a jump means a loss
+    int64_t mono_ns = 0; // CLOCK_MONOTONIC time given to it on the reconstructed timeline
+    std::array<int16_t, 3> counts {}; // raw counts per axis, sensor frame
+    uint16_t flags = 0; // Sample::kSaturated, Sample::kAfterGap
+};
+static_assert(std::is_trivially_copyable_v<DeviceSample>);
+
 } // namespace acceld::driver

@@ -436,8 +436,10 @@ void Sampler::try_init(int64_t now)
     resync_ = true;
     block_ = Block {};
     rate_accumulator_ = 0;
-    if (have_device_time_)
+    if (have_device_time_) {
         gap_pending_ = true; // whatever the device measured while we were away is lost
+        device_gap_pending_ = true;
+    }
 }
 
 bool Sampler::i2c_failed(const Error& error, int64_t now)
@@ -551,6 +553,13 @@ void Sampler::skip_device_samples(uint64_t lost)
     next_seq_ += advanced / native_x1024_;
     rate_accumulator_ = advanced % native_x1024_;
     gap_pending_ = true;
+    next_device_seq_ += lost;
+    device_gap_pending_ = true;
+}
+
+void Sampler::tap_device_samples(RingBuffer<DeviceSample>* ring)
+{
+    device_tap_.store(ring, std::memory_order_release);
 }
 
 void Sampler::add_device_sample(const RawSample& sample, int64_t t_ns)
@@ -561,13 +570,27 @@ void Sampler::add_device_sample(const RawSample& sample, int64_t t_ns)
         same_since_ns_ = static_cast<double>(t_ns);
         data_stuck_ = false;
     }
+    bool saturated = false;
     for (size_t axis = 0; axis < 3; ++axis) {
         const int v = sample.counts[axis];
         block_.sum[axis] += v;
         if (v >= full_scale_ - 1 || v <= -full_scale_)
-            block_.saturated = true;
+            saturated = true;
     }
+    block_.saturated = block_.saturated || saturated;
     ++block_.count;
+    // The tap sees every sample the device delivered; its sequence counts the lost ones too.
+    const uint64_t device_seq = next_device_seq_++;
+    if (RingBuffer<DeviceSample>* tap = device_tap_.load(std::memory_order_acquire)) {
+        DeviceSample d;
+        d.seq = device_seq;
+        d.mono_ns = t_ns;
+        d.counts = sample.counts;
+        d.flags = static_cast<uint16_t>((saturated ? Sample::kSaturated : 0)
+            | (device_gap_pending_ ? Sample::kAfterGap : 0));
+        tap->push(d);
+    }
+    device_gap_pending_ = false;
 
     rate_accumulator_ += output_x1024_;
     if (rate_accumulator_ < native_x1024_)

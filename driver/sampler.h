@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -134,6 +135,10 @@ public:
 
     // A consistent snapshot, safe from any thread.
     SamplerStatus status() const;
+    // Also publishes every device sample, unaveraged, into `ring` (null: stops). Off by default, so
+    // that nothing is paid per device sample unless someone reads them; thread-safe. `ring` must
+    // outlive the tap.
+    void tap_device_samples(RingBuffer<DeviceSample>* ring);
     SamplerState state() const { return state_; }
     const RatePlan& plan() const { return plan_; }
     // The device (for tests and accelctl probe, from the thread that steps the sampler only).
@@ -207,6 +212,9 @@ private:
     uint64_t output_x1024_ = 0;
     Block block_;
     uint64_t next_seq_ = 0;
+    uint64_t next_device_seq_ = 0; // DeviceSample::seq, counting lost device samples too
+    bool device_gap_pending_ = false; // the next device sample follows lost ones
+    std::atomic<RingBuffer<DeviceSample>*> device_tap_ { nullptr };
     int64_t last_output_ns_ = 0;
     int64_t next_block_poll_ns_ = 0; // block polls no sooner than this
     int full_scale_ = 0;

@@ -38,7 +38,7 @@ RequestError bad(std::string message)
 const std::set<std::string>& fields_of(Request::Cmd cmd)
 {
     static const std::set<std::string> kCmdOnly = { "cmd" };
-    static const std::set<std::string> kWatch = { "cmd", "rate_hz", "raw" };
+    static const std::set<std::string> kWatch = { "cmd", "rate_hz", "raw", "native" };
     static const std::set<std::string> kCalibrate
         = { "cmd", "method", "free", "duration", "dry_run", "poses" };
     static const std::set<std::string> kSimulateFault = { "cmd", "fault", "count", "axis", "offset_g" };
@@ -82,6 +82,17 @@ void append_number(std::string& out, int decimals, double v)
         out.append(buf, end2);
     else
         out += "null";
+}
+
+// The shortest form that reads back exactly (6.25, 200, 256): for the few values that are not measured.
+void append_shortest(std::string& out, double v)
+{
+    char buf[48];
+    const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+    if (!std::isfinite(v) || ec != std::errc())
+        out += "null";
+    else
+        out.append(buf, end);
 }
 
 } // namespace
@@ -176,6 +187,13 @@ std::variant<Request, RequestError> parse_request(std::string_view line)
                 "\"rate_hz\" must be 0 (the full rate) or between " + fmt_g(kMinWatchRateHz) + " and 3200");
         if (auto e = boolean("raw", r.raw))
             return *e;
+        if (auto e = boolean("native", r.native))
+            return *e;
+        // Device samples are counts, every one of them: decimating them would alias the noise they are
+        // wanted for, and they have no calibrated form.
+        if (r.native && (j.contains("rate_hz") || j.contains("raw")))
+            return bad("\"native\" streams every device sample in counts: it takes neither \"rate_hz\" nor "
+                       "\"raw\"");
     }
     if (r.cmd == Request::Cmd::kCalibrate) {
         if (const auto it = j.find("method"); it != j.end()) {
@@ -247,6 +265,10 @@ nlohmann::json request_object(const Request& r)
     json j = { { "cmd", cmd_name(r.cmd) } };
     switch (r.cmd) {
     case Request::Cmd::kWatch:
+        if (r.native) {
+            j["native"] = true;
+            break;
+        }
         j["raw"] = r.raw;
         if (r.rate_hz > 0)
             j["rate_hz"] = r.rate_hz;
@@ -317,6 +339,30 @@ void append_sample_open(std::string& out, const Reading& r, double gravity)
     }
     out += ",\"averaged\":";
     out += std::to_string(r.averaged);
+    if (r.flags & 1u)
+        out += ",\"saturated\":true";
+    if (r.flags & 2u)
+        out += ",\"gap\":true";
+}
+
+void append_raw_open(std::string& out, const RawReading& r)
+{
+    out += "{\"class\":\"RAW\",\"seq\":";
+    out += std::to_string(r.seq);
+    out += ",\"time\":";
+    append_number(out, 6, r.unix_s);
+    out += ",\"mono\":";
+    append_number(out, 6, r.mono_s);
+    out += ",\"raw\":[";
+    for (size_t i = 0; i < 3; ++i) {
+        if (i)
+            out += ',';
+        out += std::to_string(r.raw[i]);
+    }
+    out += "],\"rate_hz\":";
+    append_shortest(out, r.rate_hz);
+    out += ",\"lsb_per_g\":";
+    append_shortest(out, r.lsb_per_g);
     if (r.flags & 1u)
         out += ",\"saturated\":true";
     if (r.flags & 2u)

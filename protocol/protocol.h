@@ -51,6 +51,7 @@ struct Request {
     // watch
     double rate_hz = 0; // 0: every sample
     bool raw = false; // uncalibrated g
+    bool native = false; // RAW lines: every device sample at the native rate, unaveraged
     // calibrate
     std::string method; // empty: the configured default
     bool free = false;
@@ -95,7 +96,22 @@ struct Reading {
 // Appends a SAMPLE object WITHOUT its closing "}\n", so that a per-client "dropped" field can still
 // be added by close_sample(); `gravity` converts g to the "ms2" field.
 void append_sample_open(std::string& out, const Reading& r, double gravity);
+// Closes a SAMPLE or a RAW object, adding "dropped" when this client lost messages since its last one.
 void close_sample(std::string& out, uint64_t dropped);
+
+// One device sample, unaveraged, at the device's native rate (a RAW object).
+struct RawReading {
+    uint64_t seq = 0; // device sample number; a jump means device samples were lost
+    double mono_s = 0;
+    double unix_s = 0;
+    std::array<int, 3> raw {}; // counts, sensor frame
+    double rate_hz = 0; // the device's output data rate
+    double lsb_per_g = 0; // counts per g at the configured range and resolution
+    uint16_t flags = 0; // as Reading::flags: 1 saturated, 2 after a gap
+};
+
+// Appends a RAW object WITHOUT its closing "}\n", like append_sample_open; close_sample() closes it.
+void append_raw_open(std::string& out, const RawReading& r);
 
 std::string to_line(const nlohmann::json& object); // compact, with the newline
 std::string error_line(ErrorCode code, std::string_view message);

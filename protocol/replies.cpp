@@ -89,6 +89,12 @@ json watch_object(double rate_hz, bool raw)
     return { { "class", "WATCH" }, { "enable", true }, { "rate_hz", rate_hz }, { "raw", raw } };
 }
 
+json watch_object(const NativeWatch& n)
+{
+    return { { "class", "WATCH" }, { "enable", true }, { "native", true }, { "native_hz", n.native_hz },
+        { "lsb_per_g", n.lsb_per_g }, { "range_g", n.range_g }, { "full_resolution", n.full_resolution } };
+}
+
 json unwatch_object()
 {
     return { { "class", "WATCH" }, { "enable", false } };
@@ -171,12 +177,14 @@ json status_object(const StatusReport& s)
         { "sensor", s.sensor },
         { "clients",
             { { "connected", s.clients_connected }, { "watching", s.clients_watching },
+                { "native_watching", s.clients_native }, { "max_native", s.max_native_watchers },
                 { "max", s.max_clients }, { "accepted", s.clients_accepted },
                 { "refused", s.clients_refused }, { "idle_closed", s.clients_idle_closed },
                 { "accept_failures", s.accept_failures } } },
         { "admin", admin },
         { "counters",
             { { "published", s.published }, { "missed_by_daemon", s.missed_by_daemon },
+                { "raw_published", s.raw_published }, { "raw_missed_by_daemon", s.raw_missed_by_daemon },
                 { "dropped_messages", s.dropped_messages }, { "requests", s.requests },
                 { "bad_requests", s.bad_requests } } },
         { "calibration", calibration },

@@ -17,8 +17,16 @@
 
 namespace acceld::protocol {
 
-// WATCH: the answer to watch (enable) and unwatch.
+// WATCH: the answer to watch (enable) and unwatch. A native watch (RAW lines) also says the device's
+// rate and what its counts are: `native_hz` > 0.
+struct NativeWatch {
+    double native_hz = 0;
+    double lsb_per_g = 0;
+    int range_g = 0;
+    bool full_resolution = true;
+};
 nlohmann::json watch_object(double rate_hz, bool raw);
+nlohmann::json watch_object(const NativeWatch& native);
 nlohmann::json unwatch_object();
 
 // FAULT: a simulated fault was injected; a drift also says its axis (0..2) and offset.
@@ -85,6 +93,8 @@ struct StatusReport {
     SessionReport session;
     size_t clients_connected = 0;
     int clients_watching = 0;
+    int clients_native = 0; // of those watching, the native (RAW) ones
+    int max_native_watchers = 0;
     int max_clients = 0;
     uint64_t clients_accepted = 0;
     uint64_t clients_refused = 0;
@@ -98,6 +108,8 @@ struct StatusReport {
     double idle_timeout_s = 0;
     uint64_t published = 0;
     uint64_t missed_by_daemon = 0;
+    uint64_t raw_published = 0; // device samples sent as RAW (each once, whatever the watchers)
+    uint64_t raw_missed_by_daemon = 0; // device samples overwritten before the loop read them
     uint64_t dropped_messages = 0;
     uint64_t requests = 0;
     uint64_t bad_requests = 0;
