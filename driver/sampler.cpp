@@ -586,8 +586,8 @@ void Sampler::add_device_sample(const RawSample& sample, int64_t t_ns)
         d.seq = device_seq;
         d.mono_ns = t_ns;
         d.counts = sample.counts;
-        d.flags = static_cast<uint16_t>((saturated ? Sample::kSaturated : 0)
-            | (device_gap_pending_ ? Sample::kAfterGap : 0));
+        d.flags = static_cast<uint16_t>(
+            (saturated ? Sample::kSaturated : 0) | (device_gap_pending_ ? Sample::kAfterGap : 0));
         tap->push(d);
     }
     device_gap_pending_ = false;

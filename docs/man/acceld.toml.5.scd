@@ -106,6 +106,11 @@ The daemon reads the file when it starts: after a change, *systemctl restart acc
 	Output buffered per client (4096 to 67108864 bytes). A client that does not read loses whole
 	messages once this is full; its next sample says how many in *dropped*.
 
+*max_native_watchers* = 4
+	Clients that may watch every device sample at the native rate at once (*watch* with
+	*native*, the *RAW* stream that *accelctl noise --duration* records), 0 to 64; past it a
+	client gets an *ERROR* *busy*. 0 refuses every native watch (*ERROR* *unavailable*).
+
 # [daemon]
 
 *state_dir* = "/var/lib/acceld"

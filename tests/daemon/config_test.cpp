@@ -20,6 +20,7 @@ TEST(Config, EmptyTextGivesTheDefaults)
     EXPECT_EQ(c->sensor.rate_hz, 40);
     EXPECT_EQ(c->socket.path, "/run/acceld/acceld.sock");
     EXPECT_EQ(c->socket.max_clients, 64);
+    EXPECT_EQ(c->socket.max_native_watchers, 4);
     EXPECT_EQ(c->state_dir, "/var/lib/acceld");
     EXPECT_DOUBLE_EQ(c->sensor.gravity, 9.80665);
     EXPECT_TRUE(c->sensor.mount.isIdentity());
@@ -50,6 +51,7 @@ admin_group = "wheel"
 max_clients = 8
 max_line_bytes = 1024
 client_queue_bytes = 65536
+max_native_watchers = 0
 [daemon]
 state_dir = "/tmp/state"
 log_level = "debug"
@@ -77,6 +79,7 @@ move_s = 0.5
     EXPECT_EQ(c->socket.mode, 0640u);
     EXPECT_EQ(c->socket.admin_group, "wheel");
     EXPECT_EQ(c->socket.max_clients, 8);
+    EXPECT_EQ(c->socket.max_native_watchers, 0);
     EXPECT_EQ(c->state_dir, "/tmp/state");
     EXPECT_EQ(c->log_level, LogLevel::kDebug);
     EXPECT_EQ(c->calibration.poses, 18);
@@ -113,6 +116,8 @@ INSTANTIATE_TEST_SUITE_P(All, ConfigErrors,
         BadCase { "[sensor]\nmount_matrix = \"1,0,0; 1,0,0; 0,0,1\"\n",
             "acceld.toml:2: sensor.mount_matrix: row 2 repeats row 1" },
         BadCase { "[socket]\nmax_clients = 0\n", "acceld.toml:2: socket.max_clients" },
+        BadCase { "[socket]\nmax_native_watchers = 65\n",
+            "acceld.toml:2: socket.max_native_watchers: must be between 0 and 64" },
         BadCase { "[socket]\nmode = \"999\"\n", "acceld.toml:2: socket.mode" },
         BadCase {
             "[socket]\npath = \"relative.sock\"\n", "acceld.toml:2: socket.path: must be an absolute path" },
@@ -266,6 +271,7 @@ TEST(Config, ShippedFileHoldsTheDefaults)
     EXPECT_EQ(shipped->socket.max_clients, d.socket.max_clients);
     EXPECT_EQ(shipped->socket.max_line_bytes, d.socket.max_line_bytes);
     EXPECT_EQ(shipped->socket.client_queue_bytes, d.socket.client_queue_bytes);
+    EXPECT_EQ(shipped->socket.max_native_watchers, d.socket.max_native_watchers);
     EXPECT_EQ(shipped->state_dir, d.state_dir);
     EXPECT_EQ(shipped->log_level, d.log_level);
     EXPECT_EQ(shipped->calibration.poses, d.calibration.poses);

@@ -121,6 +121,74 @@ TEST(Protocol, SampleLineIsJsonWithTheDroppedCount)
     EXPECT_EQ(nlohmann::json::parse(with_drop)["dropped"], 3);
 }
 
+TEST(Protocol, NativeWatchParsesAndRefusesWhatItCannotMean)
+{
+    const Request w = ok(R"({"cmd":"watch","native":true})");
+    EXPECT_EQ(w.cmd, Request::Cmd::kWatch);
+    EXPECT_TRUE(w.native);
+    EXPECT_FALSE(w.raw);
+    EXPECT_DOUBLE_EQ(w.rate_hz, 0);
+    EXPECT_FALSE(ok(R"({"cmd":"watch","native":false,"rate_hz":10})").native);
+    EXPECT_FALSE(ok(R"({"cmd":"watch"})").native);
+
+    const RequestError not_bool = bad(R"({"cmd":"watch","native":"yes"})");
+    EXPECT_EQ(not_bool.code, ErrorCode::kBadRequest);
+    EXPECT_EQ(not_bool.message, "\"native\" must be true or false");
+    EXPECT_EQ(bad(R"({"cmd":"watch","native":1})").code, ErrorCode::kBadRequest);
+    // Device samples are neither decimated nor calibrated: saying so is a mistake worth naming.
+    const RequestError decimated = bad(R"({"cmd":"watch","native":true,"rate_hz":10})");
+    EXPECT_EQ(decimated.code, ErrorCode::kBadRequest);
+    EXPECT_NE(decimated.message.find("neither \"rate_hz\" nor \"raw\""), std::string::npos);
+    EXPECT_EQ(bad(R"({"cmd":"watch","native":true,"raw":true})").code, ErrorCode::kBadRequest);
+    // Only watch takes it.
+    EXPECT_NE(
+        bad(R"({"cmd":"read","native":true})").message.find("unknown field \"native\""), std::string::npos);
+
+    Request native;
+    native.cmd = Request::Cmd::kWatch;
+    native.native = true;
+    EXPECT_EQ(request_object(native).dump(), R"({"cmd":"watch","native":true})");
+    EXPECT_TRUE(ok(request_object(native).dump()).native);
+}
+
+TEST(Protocol, RawLineCarriesTheDeviceSampleInCounts)
+{
+    RawReading r;
+    r.seq = 1234567;
+    r.mono_s = 2955.92567261;
+    r.unix_s = 1797215143.810303;
+    r.raw = { 21, -35, 263 };
+    r.rate_hz = 6.25;
+    r.lsb_per_g = 256;
+    std::string line;
+    append_raw_open(line, r);
+    std::string with_drop = line;
+    close_sample(line, 0);
+    close_sample(with_drop, 7);
+    ASSERT_EQ(line.back(), '\n');
+    EXPECT_EQ(line,
+        R"({"class":"RAW","seq":1234567,"time":1797215143.810303,"mono":2955.925673,"raw":[21,-35,263],)"
+        R"("rate_hz":6.25,"lsb_per_g":256})"
+        "\n");
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_TRUE(j["raw"][0].is_number_integer());
+    EXPECT_FALSE(j.contains("dropped"));
+    EXPECT_FALSE(j.contains("gap"));
+    EXPECT_EQ(nlohmann::json::parse(with_drop)["dropped"], 7);
+
+    r.flags = 3; // saturated, after a gap
+    r.rate_hz = 3200;
+    r.mono_s = std::numeric_limits<double>::quiet_NaN();
+    line.clear();
+    append_raw_open(line, r);
+    close_sample(line, 0);
+    const auto k = nlohmann::json::parse(line);
+    EXPECT_EQ(k["saturated"], true);
+    EXPECT_EQ(k["gap"], true);
+    EXPECT_EQ(k["rate_hz"], 3200);
+    EXPECT_TRUE(k["mono"].is_null());
+}
+
 TEST(Protocol, ErrorLineCarriesTheCode)
 {
     const auto j = nlohmann::json::parse(error_line(ErrorCode::kBusy, "calibration already running"));

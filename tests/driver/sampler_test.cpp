@@ -2,6 +2,7 @@
 // The sampler state machine against the simulated ADXL345 on a ManualClock: streaming and block
 // averaging, timestamps and sequence numbers over FIFO batches, FIFO drains under scheduling delays,
 // overruns, and re-initialisation after every injected fault.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -265,6 +266,89 @@ TEST_F(SamplerTest, OverrunBeyondTheFifoIsCountedAndTheGapFlagged)
     }
     EXPECT_GT(after.front().mono_ns, before.back().mono_ns);
     EXPECT_EQ(sampler->state(), SamplerState::kStreaming);
+}
+
+std::vector<DeviceSample> take_device_samples(const RingBuffer<DeviceSample>& ring, uint64_t& cursor)
+{
+    std::vector<DeviceSample> out;
+    DeviceSample d;
+    while (ring.read(cursor, d) == RingBuffer<DeviceSample>::ReadResult::kOk) {
+        out.push_back(d);
+        ++cursor;
+    }
+    return out;
+}
+
+TEST_F(SamplerTest, DeviceTapPublishesEveryDeviceSampleBeforeAveraging)
+{
+    RingBuffer<DeviceSample> device_ring { 1 << 14 };
+    uint64_t device_cursor = 0;
+    start();
+    run_for(kNsPerSecond);
+    // Off by default: nothing is published per device sample until asked.
+    EXPECT_EQ(device_ring.next_position(), 0u);
+    take_samples();
+    sampler->tap_device_samples(&device_ring);
+    run_for(2 * kNsPerSecond);
+    const auto device = take_device_samples(device_ring, device_cursor);
+    const auto output = take_samples();
+    // 2 s at the native 200 Hz, give or take the FIFO batch in flight at either end.
+    ASSERT_GE(device.size(), 390u);
+    ASSERT_LE(device.size(), 410u);
+    for (size_t i = 1; i < device.size(); ++i) {
+        ASSERT_EQ(device[i].seq, device[i - 1].seq + 1);
+        EXPECT_NEAR(static_cast<double>(device[i].mono_ns - device[i - 1].mono_ns), 5e6, 0.25e6);
+        EXPECT_EQ(device[i].flags, 0);
+    }
+    // Unaveraged: each output sample is the mean of the five device samples ending at its time.
+    size_t matched = 0;
+    for (const Sample& s : output) {
+        const auto it = std::find_if(
+            device.begin(), device.end(), [&](const DeviceSample& d) { return d.mono_ns == s.mono_ns; });
+        if (it == device.end() || it - device.begin() < 4)
+            continue;
+        for (size_t axis = 0; axis < 3; ++axis) {
+            double sum = 0;
+            for (auto d = it - 4; d <= it; ++d)
+                sum += d->counts[axis];
+            EXPECT_DOUBLE_EQ(s.counts[axis], sum / 5);
+        }
+        ++matched;
+    }
+    EXPECT_GE(matched, output.size() - 2);
+    EXPECT_GE(matched, 75u);
+
+    // Turned off, it stops.
+    sampler->tap_device_samples(nullptr);
+    const uint64_t head = device_ring.next_position();
+    run_for(kNsPerSecond);
+    EXPECT_EQ(device_ring.next_position(), head);
+}
+
+TEST_F(SamplerTest, DeviceTapShowsLostDeviceSamplesAsASeqJump)
+{
+    RingBuffer<DeviceSample> device_ring { 1 << 14 };
+    uint64_t device_cursor = 0;
+    start();
+    sampler->tap_device_samples(&device_ring);
+    run_for(kNsPerSecond);
+    const auto before = take_device_samples(device_ring, device_cursor);
+    ASSERT_FALSE(before.empty());
+    clock.advance_ns(400 * kMs); // 80 device samples into a 32-entry FIFO
+    sim.update();
+    sampler->step(0);
+    run_for(200 * kMs);
+    const auto after = take_device_samples(device_ring, device_cursor);
+    ASSERT_FALSE(after.empty());
+    EXPECT_GE(sim.samples_lost(), 40u);
+    EXPECT_TRUE(after.front().flags & Sample::kAfterGap);
+    const uint64_t jump = after.front().seq - before.back().seq - 1;
+    EXPECT_NEAR(static_cast<double>(jump), static_cast<double>(sim.samples_lost()), 2);
+    EXPECT_EQ(jump, sampler->status().counters.lost_device_samples);
+    for (size_t i = 1; i < after.size(); ++i) {
+        EXPECT_EQ(after[i].seq, after[i - 1].seq + 1);
+        EXPECT_FALSE(after[i].flags & Sample::kAfterGap);
+    }
 }
 
 TEST_F(SamplerTest, RetriesAbsorbShortNackBurstsWithoutReinit)
