@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // accelctl noise: the sensor's noise figures from the Allan deviation of a still recording, read from a
-// file (--input, offline) or recorded through the daemon (--duration). A table beside the datasheet's
-// figures, --json, Kalibr's imu.yaml (--kalibr) and a log-log plot (--report).
+// file (--input, offline) or recorded through the daemon (--duration: every device sample at the
+// native rate, unaveraged; --output-rate: the daemon's averaged output). A table beside the
+// datasheet's figures, --json, Kalibr's imu.yaml (--kalibr) and a log-log plot (--report).
 #include "cli/noise_command.h"
 
 #include <cerrno>
@@ -9,6 +10,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -30,6 +32,7 @@ using protocol::default_socket_path;
 struct NoiseArgs {
     std::string input;
     double duration_s = 0;
+    bool output_rate = false; // --duration records the daemon's output samples instead
     bool json = false;
     std::string kalibr;
     std::string report;
@@ -57,7 +60,12 @@ bool write_file(const std::string& path, const std::string& text)
     return static_cast<bool>(out);
 }
 
-// Records `seconds` of raw samples through the daemon: every output sample (rate 0), uncalibrated.
+// The most device samples a --duration recording keeps (32 bytes each in memory): an hour at 3200 Hz,
+// 14 hours at 200 Hz.
+constexpr double kMaxRecordedSamples = 12e6;
+
+// Records args.duration_s through the daemon: every device sample at the native rate (RAW, watch
+// "native"), or with --output-rate every output sample (SAMPLE, uncalibrated).
 int record_from_daemon(const NoiseArgs& args, const ClientOptions& client, calib::Recording& rec,
     Configuration& config, std::vector<std::string>& notes)
 {
@@ -94,7 +102,16 @@ int record_from_daemon(const NoiseArgs& args, const ClientOptions& client, calib
     config.full_resolution = sensor.value("full_resolution", true);
     config.lsb_per_g = sensor.value("lsb_per_g", 0.0);
     const double averaging = sensor.value("averaging", 1.0);
-    if (averaging > 1.0) {
+    const double record_hz = args.output_rate ? sensor.value("rate_hz", 0.0) : config.rate_hz;
+    if (record_hz * args.duration_s > kMaxRecordedSamples) {
+        std::fprintf(stderr,
+            "accelctl noise: %.0f s at %.4g Hz is %.3g samples, more than accelctl keeps (%.3g): record at "
+            "most %.0f s%s\n",
+            args.duration_s, record_hz, record_hz * args.duration_s, kMaxRecordedSamples,
+            std::floor(kMaxRecordedSamples / record_hz), args.output_rate ? "" : ", or use --output-rate");
+        return kExitUsage;
+    }
+    if (args.output_rate && averaging > 1.0) {
         char note[256];
         std::snprintf(note, sizeof note,
             "the daemon averages %.3g device samples into each output sample (%.4g Hz from %.4g Hz): the "
@@ -103,12 +120,19 @@ int record_from_daemon(const NoiseArgs& args, const ClientOptions& client, calib
         notes.push_back(note);
     }
 
-    if (auto st = conn->send({ { "cmd", "watch" }, { "raw", true } }); !st)
+    const json watch = args.output_rate ? json { { "cmd", "watch" }, { "raw", true } }
+                                        : json { { "cmd", "watch" }, { "native", true } };
+    if (auto st = conn->send(watch); !st)
         return fail_io(st.error());
-    rec.source = "acceld " + path;
+    const char* const stream = args.output_rate ? "SAMPLE" : "RAW";
+    rec.source = "acceld " + path + (args.output_rate ? " (output samples)" : " (device samples)");
     rec.units = calib::Units::kCounts;
+    const auto expected = static_cast<size_t>(record_hz * args.duration_s * 1.01) + 16;
+    rec.t.reserve(expected);
+    rec.h.reserve(expected);
     const bool tty = ::isatty(STDERR_FILENO) != 0;
-    uint64_t gaps = 0, dropped = 0;
+    uint64_t gaps = 0, dropped = 0, lost = 0;
+    std::optional<uint64_t> last_seq;
     double first = NAN, last_shown = -1;
     for (;;) {
         auto j = conn->next(5000);
@@ -119,17 +143,28 @@ int record_from_daemon(const NoiseArgs& args, const ClientOptions& client, calib
             std::fprintf(stderr, "accelctl noise: %s\n", j->value("message", std::string("error")).c_str());
             return exit_code_for(j->value("code", std::string()));
         }
-        if (cls != "SAMPLE")
+        if (cls != stream)
             continue;
         const auto raw = j->find("raw");
         const auto mono = j->find("mono");
-        if (raw == j->end() || !raw->is_array() || raw->size() != 3 || mono == j->end() || !mono->is_number())
+        const auto seq = j->find("seq");
+        if (raw == j->end() || !raw->is_array() || raw->size() != 3 || mono == j->end() || !mono->is_number()
+            || seq == j->end() || !seq->is_number_unsigned())
             continue;
         const double t = mono->get<double>();
         if (std::isnan(first))
             first = t;
+        // A sample lost anywhere (on the device, in the daemon, for this socket) shows as a jump in seq.
+        const uint64_t n = seq->get<uint64_t>();
+        if (last_seq && n > *last_seq + 1)
+            lost += n - *last_seq - 1;
+        last_seq = n;
         gaps += j->value("gap", false) ? 1 : 0;
         dropped += j->value("dropped", 0u);
+        if (!args.output_rate) {
+            config.rate_hz = j->value("rate_hz", config.rate_hz);
+            config.lsb_per_g = j->value("lsb_per_g", config.lsb_per_g);
+        }
         rec.t.push_back(t - first);
         rec.h.emplace_back((*raw)[0].get<double>(), (*raw)[1].get<double>(), (*raw)[2].get<double>());
         const double elapsed = t - first;
@@ -143,9 +178,11 @@ int record_from_daemon(const NoiseArgs& args, const ClientOptions& client, calib
     }
     if (tty)
         std::fprintf(stderr, "\n");
-    if (gaps > 0 || dropped > 0)
-        notes.push_back(std::to_string(gaps) + " gaps on the device and " + std::to_string(dropped)
-            + " samples dropped by the socket while recording");
+    if (gaps > 0 || dropped > 0 || lost > 0)
+        notes.push_back(std::to_string(lost) + (args.output_rate ? " output" : " device")
+            + " samples missing from the record (sequence jumps: " + std::to_string(gaps)
+            + " gaps on the device, " + std::to_string(dropped)
+            + " messages dropped by the socket); the Allan deviation joins the pieces");
     return kExitOk;
 }
 
@@ -184,10 +221,13 @@ int run_noise(const NoiseArgs& args, const ClientOptions& client)
             options.lsb_per_g = config.lsb_per_g;
         if (!args.save.empty()) {
             std::string csv = "t,x,y,z\n";
+            csv.reserve(rec.size() * 32);
             char line[128];
+            // Device samples are whole counts; output samples are block means.
+            const int decimals = args.output_rate ? 3 : 0;
             for (size_t i = 0; i < rec.size(); ++i) {
-                std::snprintf(line, sizeof line, "%.6f,%.3f,%.3f,%.3f\n", rec.t[i], rec.h[i].x(),
-                    rec.h[i].y(), rec.h[i].z());
+                std::snprintf(line, sizeof line, "%.6f,%.*f,%.*f,%.*f\n", rec.t[i], decimals, rec.h[i].x(),
+                    decimals, rec.h[i].y(), decimals, rec.h[i].z());
                 csv += line;
             }
             if (!write_file(args.save, csv)) {
@@ -234,12 +274,15 @@ CLI::App* add_noise_command(CLI::App& app, ClientOptions& client, int& exit_code
         "acceld");
     noise->add_option("--input,-i", args->input, "Recording (the formats fit reads), held still throughout");
     noise
-        ->add_option(
-            "--duration,-d", args->duration_s, "Record SECONDS through acceld instead (keep it still)")
+        ->add_option("--duration,-d", args->duration_s,
+            "Record SECONDS through acceld instead, every device sample at its native rate (keep it still)")
         ->check(CLI::Range(10.0, 86400.0));
     noise->add_flag("--json", args->json, "Print one JSON object (axes.x|y|z..., the curve as allan pairs)");
     noise->add_option("--kalibr", args->kalibr, "Write Kalibr's imu.yaml (SI units) to FILE");
     noise->add_option("--report", args->report, "Write the log-log Allan plot (SVG) to FILE");
+    noise->add_flag("--output-rate", args->output_rate,
+        "--duration: record the daemon's output samples (averaged, at sensor.rate_hz) instead of every "
+        "device sample at the native rate");
     noise->add_option("--save", args->save, "--duration: also write the recording (CSV t,x,y,z) to FILE");
     noise->add_option(
         "--units", args->units, "Units of the recording: counts, g or m/s^2 (default: from it)");

@@ -71,8 +71,9 @@ TEST(NoiseCommand, OfflineFiguresJsonKalibrAndReport)
     std::filesystem::remove_all(dir);
 }
 
-TEST(NoiseCommand, RecordsThroughTheDaemon)
+TEST(NoiseCommand, RecordsEveryDeviceSampleThroughTheDaemon)
 {
+    // 40 Hz output from 200 Hz device samples (the default): --duration records the 200 Hz ones.
     TestDaemon d({ "--simulate" });
     ASSERT_TRUE(d.wait_ready()) << d.log();
     const std::string saved = d.dir() + "/noise.csv";
@@ -83,15 +84,62 @@ TEST(NoiseCommand, RecordsThroughTheDaemon)
         0)
         << out << d.log();
     const json j = json::parse(out);
-    // The simulated part has the datasheet's noise (z: 1.1 LSB at 100 Hz, about 256 LSB/g); the
-    // daemon's block averaging leaves the density as it is.
-    const double z = j["axes"]["z"]["noise_density"].get<double>();
-    EXPECT_NEAR(z / (1.1 / 256 / 10), 1.0, 0.3) << out;
+    EXPECT_NEAR(j["rate_hz"].get<double>(), 200, 2);
+    EXPECT_GE(j["samples"].get<double>(), 11.5 * 200);
     EXPECT_GT(j["duration_s"].get<double>(), 11.0);
-    EXPECT_GT(j["datasheet"]["rate_hz"].get<double>(), 0.0);
-    // The saved recording gives the same figures offline.
+    // The datasheet's line is the native rate's.
+    EXPECT_DOUBLE_EQ(j["datasheet"]["rate_hz"].get<double>(), 200);
+    // The simulated part has the datasheet's noise (x, y 0.75 and z 1.1 LSB rms at 100 Hz, about 256
+    // LSB/g): a density of 293 and 430 ug/sqrt(Hz), plus the rounding to counts.
+    const double z = j["axes"]["z"]["noise_density"].get<double>();
+    EXPECT_NEAR(z / (1.1 / 256 / 10), 1.0, 0.2) << out;
+    EXPECT_NEAR(j["axes"]["x"]["noise_density"].get<double>() / (0.75 / 256 / 10), 1.0, 0.2) << out;
+    // Unaveraged: the per-sample rms is the device's at 200 Hz (1.1 sqrt(2) LSB on z, 6.1 mg), not
+    // that of five-sample means (2.7 mg).
+    EXPECT_NEAR(j["axes"]["z"]["sample_rms"].get<double>() / (1.1 * std::sqrt(2.0) / 256), 1.0, 0.2) << out;
+    EXPECT_EQ(j["warnings"].size(), 0u) << out;
+    // The saved recording holds the device samples in whole counts and gives the same figures offline.
+    std::ifstream csv(saved);
+    std::string header, first;
+    std::getline(csv, header);
+    std::getline(csv, first);
+    EXPECT_EQ(header, "t,x,y,z");
+    EXPECT_EQ(first.find('.', first.find(',')), std::string::npos) << first;
     ASSERT_EQ(run_program({ ACCELCTL_BINARY, "noise", "--input", saved, "--json" }, &out), 0);
     EXPECT_NEAR(json::parse(out)["axes"]["z"]["noise_density"].get<double>(), z, 1e-3 * z);
+    EXPECT_EQ(d.stop(), 0);
+}
+
+TEST(NoiseCommand, OutputRateRecordsTheAveragedSamplesTheDaemonServes)
+{
+    TestDaemon d({ "--simulate" });
+    ASSERT_TRUE(d.wait_ready()) << d.log();
+    std::string out;
+    ASSERT_EQ(run_program({ ACCELCTL_BINARY, "--socket", d.socket(), "noise", "--duration", "10", "--json",
+                              "--output-rate" },
+                  &out, 60000),
+        0)
+        << out << d.log();
+    const json j = json::parse(out);
+    EXPECT_NEAR(j["rate_hz"].get<double>(), 40, 1);
+    // Block means of white noise keep the density but not the per-sample rms, and it says so.
+    const double z = j["axes"]["z"]["noise_density"].get<double>();
+    EXPECT_NEAR(z / (1.1 / 256 / 10), 1.0, 0.3) << out;
+    EXPECT_LT(j["axes"]["z"]["sample_rms"].get<double>(), 0.6 * 1.1 * std::sqrt(2.0) / 256) << out;
+    EXPECT_DOUBLE_EQ(j["datasheet"]["rate_hz"].get<double>(), 200);
+    ASSERT_GE(j["warnings"].size(), 1u) << out;
+    EXPECT_NE(j["warnings"][0].get<std::string>().find("averages"), std::string::npos) << out;
+    EXPECT_EQ(d.stop(), 0);
+}
+
+TEST(NoiseCommand, RefusesARecordLongerThanItKeeps)
+{
+    // 86400 s at 3200 Hz would be 276 million device samples.
+    TestDaemon d({ "--simulate" }, "[sensor]\nrate_hz = 3200\n");
+    ASSERT_TRUE(d.wait_ready()) << d.log();
+    std::string out;
+    EXPECT_EQ(
+        run_program({ ACCELCTL_BINARY, "--socket", d.socket(), "noise", "--duration", "86400" }, &out), 64);
     EXPECT_EQ(d.stop(), 0);
 }
 
