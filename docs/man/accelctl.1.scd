@@ -147,8 +147,13 @@ opens the sensor's I2C bus directly, and *fit* calibrates from a recording file.
 		A recording in the formats *fit* reads.
 
 	*--duration* _SECONDS_
-		Record that long through the daemon instead (10 to 86400 s); *--save* _FILE_ keeps the
-		recording as CSV.
+		Record that long through the daemon instead (10 to 86400 s): every device sample at the
+		ADXL345's native rate, unaveraged (the daemon's *RAW* stream), at most 12 million samples;
+		*--save* _FILE_ keeps the recording as CSV (whole counts).
+
+	*--output-rate*
+		With *--duration*: record the daemon's averaged output samples (*sensor.rate_hz*) instead
+		of the device samples.
 
 	*--json*
 		One JSON object: *axes.x|y|z.noise_density*, *.bias_instability*, *.random_walk*, and the
