@@ -28,6 +28,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
         FUZZ_CHECK(r->duration_s == 0 || (r->duration_s >= 1 && r->duration_s <= 3600), line);
         FUZZ_CHECK(r->duration_s == 0 || r->free, line);
         if (r->cmd != Request::Cmd::kWatch)
+            FUZZ_CHECK(r->rate_hz == 0 && !r->raw && !r->native, line);
+        if (r->native) // device samples are neither decimated nor calibrated
             FUZZ_CHECK(r->rate_hz == 0 && !r->raw, line);
         if (r->cmd != Request::Cmd::kCalibrate)
             FUZZ_CHECK(r->method.empty() && !r->free && !r->dry_run && r->poses == 0, line);
