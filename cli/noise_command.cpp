@@ -192,6 +192,10 @@ int run_noise(const NoiseArgs& args, const ClientOptions& client)
         std::fprintf(stderr, "accelctl noise: give either --input FILE or --duration SECONDS\n");
         return kExitUsage;
     }
+    if (args.output_rate && args.duration_s <= 0) {
+        std::fprintf(stderr, "accelctl noise: --output-rate applies to --duration only\n");
+        return kExitUsage;
+    }
     calib::Recording rec;
     Configuration config { 0, args.range_g, !args.ten_bit };
     std::vector<std::string> notes;

@@ -68,6 +68,7 @@ TEST(NoiseCommand, OfflineFiguresJsonKalibrAndReport)
     EXPECT_EQ(run_program({ ACCELCTL_BINARY, "noise", "--input", (dir / "none.csv").string() }, &out), 66);
     EXPECT_EQ(run_program({ ACCELCTL_BINARY, "noise" }, &out), 64);
     EXPECT_EQ(run_program({ ACCELCTL_BINARY, "noise", "--input", csv, "--duration", "10" }, &out), 64);
+    EXPECT_EQ(run_program({ ACCELCTL_BINARY, "noise", "--input", csv, "--output-rate" }, &out), 64);
     std::filesystem::remove_all(dir);
 }
 
