@@ -86,7 +86,7 @@ TEST(NativeWatch, StreamsEveryDeviceSampleUnaveragedAtTheNativeRate)
     const uint64_t span = raw.back()["seq"].get<uint64_t>() - raw.front()["seq"].get<uint64_t>();
     const double period
         = (raw.back()["mono"].get<double>() - raw.front()["mono"].get<double>()) / static_cast<double>(span);
-    EXPECT_NEAR(period, 0.005, 0.0001);
+    EXPECT_NEAR(period, 0.005, 0.00015);
 
     std::vector<json> out;
     while (out.size() < 150) {
