@@ -87,6 +87,11 @@ TEST(SixPoseAcceptance, AutoOnHandPlacedFacesReachesTheOptimumAndTiltsNoWorseTha
                 };
                 const TiltRms a = sweep_tilt(sweeps, in_counts(automatic->coefficients));
                 const TiltRms s = sweep_tilt(sweeps, in_counts(six->coefficients));
+                // The frame six faces allow: six-position's K (its differences of opposite faces carry no
+                // bias) with the bias the magnitudes give.
+                Coefficients faces_frame = six->coefficients;
+                faces_frame.b = automatic->coefficients.b;
+                const TiltRms f = sweep_tilt(sweeps, in_counts(faces_frame));
                 int held = 0;
                 for (ParameterState p : automatic->parameter_states)
                     held += p == ParameterState::kHeld ? 1 : 0;
@@ -101,8 +106,11 @@ TEST(SixPoseAcceptance, AutoOnHandPlacedFacesReachesTheOptimumAndTiltsNoWorseTha
                 EXPECT_FALSE(automatic->held_reason.empty());
                 EXPECT_LE(ratio, 1.05);
                 // Six faces cannot determine the cross terms or the rotation: both methods take them from
-                // the faces assumed square, and on one recording the chance errors of six-position may
-                // cancel. auto corrects its bias and scale: better over the matrix, never much worse.
+                // the faces assumed square, auto as well as that frame allows. On one recording
+                // six-position's bias error may offset the frame's by chance (docs/CALIBRATION.md): auto is
+                // better over the matrix, never much worse on one.
+                EXPECT_NEAR(a.pitch, f.pitch, 0.05 * f.pitch);
+                EXPECT_NEAR(a.roll, f.roll, 0.05 * f.roll);
                 EXPECT_LE(a.pitch, 1.25 * s.pitch);
                 EXPECT_LE(a.roll, 1.25 * s.roll);
                 sum_auto += a.pitch * a.pitch + a.roll * a.roll;
