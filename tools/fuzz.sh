@@ -7,7 +7,8 @@
 #   tools/fuzz.sh [SECONDS] [TARGET...]     SECONDS defaults to 60; TARGETs: request config mount_matrix
 #                                           coefficients recording (default: all)
 # Environment: FUZZ_BUILD_DIR (default build-fuzz), FUZZ_LOG_DIR (default $FUZZ_BUILD_DIR/logs),
-#              FUZZ_NO_BUILD=1 to reuse an existing build, CXX (default clang++-14, then clang++),
+#              FUZZ_NO_BUILD=1 to reuse an existing build, FUZZ_BUILD_ONLY=1 to build and not run,
+#              CXX (default clang++-14, then clang++),
 #              FUZZ_JOBS fuzzers at once (default: the number of cores),
 #              FUZZ_KEEP_GOING=1 for long runs: fork mode, a finding is saved and the run goes on (the exit
 #              status still reports it).
@@ -46,6 +47,7 @@ if [[ ${FUZZ_NO_BUILD:-0} != 1 ]]; then
     cmake -S "$root/fuzz" -B "$build" -DCMAKE_CXX_COMPILER="$cxx" >/dev/null
     cmake --build "$build" -j"$(nproc)" --target "${targets[@]/#/fuzz_}" >/dev/null
 fi
+[[ ${FUZZ_BUILD_ONLY:-0} != 1 ]] || exit 0
 
 scratch=$(mktemp -d "${TMPDIR:-/tmp}/acceld-fuzz.XXXXXX")
 trap 'rm -rf "$scratch"' EXIT
