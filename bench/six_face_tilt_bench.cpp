@@ -17,28 +17,6 @@ namespace {
 using namespace acceld;
 using namespace acceld::calib;
 
-struct TiltRms {
-    double pitch = 0, roll = 0;
-};
-
-// RMS pitch and roll error over the still samples of the paper's three sweeps.
-TiltRms sweep_tilt(const std::vector<sim::RecordedSample>& sweeps, const Coefficients& counts_coefficients)
-{
-    double sp = 0, sr = 0;
-    size_t n = 0;
-    for (const auto& s : sweeps) {
-        if (!s.is_static)
-            continue;
-        const Tilt m = tilt_of(counts_coefficients.apply(s.counts)), t = tilt_of(s.truth_g);
-        double dr = m.roll_deg - t.roll_deg;
-        dr -= 360.0 * std::round(dr / 360.0);
-        sp += (m.pitch_deg - t.pitch_deg) * (m.pitch_deg - t.pitch_deg);
-        sr += dr * dr;
-        ++n;
-    }
-    return { std::sqrt(sp / static_cast<double>(n)), std::sqrt(sr / static_cast<double>(n)) };
-}
-
 enum Variant { kAuto, kSix, kSixFrameAutoBias, kTrueKAutoBias, kVariants };
 constexpr const char* kVariantNames[kVariants]
     = { "auto", "six-position", "six-position's K, auto's b", "true K, auto's b" };
@@ -70,16 +48,10 @@ int main(int argc, char** argv)
             for (const double rate : { 5.0, 40.0, 200.0 }) {
                 for (const Units units : { Units::kCounts, Units::kG, Units::kMetresPerS2 }) {
                     ++seed;
-                    const sim::ErrorModel model = sim::ErrorModel::paper_like(seed);
-                    sim::PoseSequence::Options o;
-                    o.hold_s = 8.0;
-                    o.move_s = 2.0;
-                    o.loop = false;
-                    o.tremor_g = 0.02;
-                    o.tremor_seed = seed;
-                    const sim::PoseSequence faces(testing::hand_placed_faces(placement, seed), o);
-                    const auto sampled = testing::sample_motion(
-                        faces, model, rate, faces.period_s() + 1.0, 0.002, units, seed);
+                    const testing::HandPlacedFaces recording
+                        = testing::hand_placed_face_recording(placement, rate, units, seed);
+                    const sim::ErrorModel& model = recording.model;
+                    const testing::SampledRecording& sampled = recording.sampled;
                     CalibrationOptions options;
                     auto data = prepare(sampled.rec, options);
                     if (!data) {
@@ -102,14 +74,13 @@ int main(int argc, char** argv)
                     v[kSixFrameAutoBias].b = automatic->coefficients.b;
                     v[kTrueKAutoBias] = automatic->coefficients;
                     v[kTrueKAutoBias].K = model.true_K() / unit;
-                    const sim::TiltSweep sweep(2.0, 1.0, false);
-                    const auto sweeps = sim::record(sweep, model, 100.0, sweep.period_s() + 1.0, seed + 1000);
-                    TiltRms t[kVariants];
+                    const auto sweeps = testing::paper_sweeps(model, seed + 1000);
+                    testing::TiltRms t[kVariants];
                     for (int i = 0; i < kVariants; ++i) {
                         Coefficients c = v[i];
                         c.K *= unit;
                         c.b /= unit;
-                        t[i] = sweep_tilt(sweeps, c);
+                        t[i] = testing::sweep_tilt(sweeps, c);
                     }
                     const double six_sq = t[kSix].pitch * t[kSix].pitch + t[kSix].roll * t[kSix].roll;
                     for (int i = 0; i < kVariants; ++i) {

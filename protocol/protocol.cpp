@@ -300,14 +300,26 @@ nlohmann::json request_object(const Request& r)
     return j;
 }
 
+namespace {
+
+// The start every streamed line shares: its class, sequence number and both clocks.
+void append_stream_head(std::string& out, const char* cls, uint64_t seq, double unix_s, double mono_s)
+{
+    out += "{\"class\":\"";
+    out += cls;
+    out += "\",\"seq\":";
+    out += std::to_string(seq);
+    out += ",\"time\":";
+    append_number(out, 6, unix_s);
+    out += ",\"mono\":";
+    append_number(out, 6, mono_s);
+}
+
+} // namespace
+
 void append_sample_open(std::string& out, const Reading& r, double gravity)
 {
-    out += "{\"class\":\"SAMPLE\",\"seq\":";
-    out += std::to_string(r.seq);
-    out += ",\"time\":";
-    append_number(out, 6, r.unix_s);
-    out += ",\"mono\":";
-    append_number(out, 6, r.mono_s);
+    append_stream_head(out, "SAMPLE", r.seq, r.unix_s, r.mono_s);
     out += ",\"raw\":[";
     for (size_t i = 0; i < 3; ++i) {
         if (i)
@@ -347,12 +359,7 @@ void append_sample_open(std::string& out, const Reading& r, double gravity)
 
 void append_raw_open(std::string& out, const RawReading& r)
 {
-    out += "{\"class\":\"RAW\",\"seq\":";
-    out += std::to_string(r.seq);
-    out += ",\"time\":";
-    append_number(out, 6, r.unix_s);
-    out += ",\"mono\":";
-    append_number(out, 6, r.mono_s);
+    append_stream_head(out, "RAW", r.seq, r.unix_s, r.mono_s);
     out += ",\"raw\":[";
     for (size_t i = 0; i < 3; ++i) {
         if (i)

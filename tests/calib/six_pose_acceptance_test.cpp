@@ -14,28 +14,6 @@
 namespace acceld::calib {
 namespace {
 
-struct TiltRms {
-    double pitch = 0, roll = 0;
-};
-
-// RMS pitch and roll error over the still samples of the paper's three sweeps.
-TiltRms sweep_tilt(const std::vector<sim::RecordedSample>& sweeps, const Coefficients& counts_coefficients)
-{
-    double sp = 0, sr = 0;
-    size_t n = 0;
-    for (const auto& s : sweeps) {
-        if (!s.is_static)
-            continue;
-        const Tilt m = tilt_of(counts_coefficients.apply(s.counts)), t = tilt_of(s.truth_g);
-        double dr = m.roll_deg - t.roll_deg;
-        dr -= 360.0 * std::round(dr / 360.0);
-        sp += (m.pitch_deg - t.pitch_deg) * (m.pitch_deg - t.pitch_deg);
-        sr += dr * dr;
-        ++n;
-    }
-    return { std::sqrt(sp / static_cast<double>(n)), std::sqrt(sr / static_cast<double>(n)) };
-}
-
 TEST(SixPoseAcceptance, AutoOnHandPlacedFacesReachesTheOptimumAndTiltsNoWorseThanSixPosition)
 {
     std::printf(
@@ -47,16 +25,10 @@ TEST(SixPoseAcceptance, AutoOnHandPlacedFacesReachesTheOptimumAndTiltsNoWorseTha
         for (const double rate : { 5.0, 40.0, 200.0 }) {
             for (const Units units : { Units::kCounts, Units::kG, Units::kMetresPerS2 }) {
                 const uint64_t seed = 100 + static_cast<uint64_t>(case_index++);
-                const sim::ErrorModel model = sim::ErrorModel::paper_like(seed);
-                sim::PoseSequence::Options o;
-                o.hold_s = 8.0;
-                o.move_s = 2.0;
-                o.loop = false;
-                o.tremor_g = 0.02;
-                o.tremor_seed = seed;
-                const sim::PoseSequence faces(testing::hand_placed_faces(placement, seed), o);
-                const auto sampled
-                    = testing::sample_motion(faces, model, rate, faces.period_s() + 1.0, 0.002, units, seed);
+                const testing::HandPlacedFaces recording
+                    = testing::hand_placed_face_recording(placement, rate, units, seed);
+                const sim::ErrorModel& model = recording.model;
+                const testing::SampledRecording& sampled = recording.sampled;
                 CalibrationOptions options;
                 auto data = prepare(sampled.rec, options);
                 ASSERT_TRUE(data.ok()) << data.error().message();
@@ -78,20 +50,19 @@ TEST(SixPoseAcceptance, AutoOnHandPlacedFacesReachesTheOptimumAndTiltsNoWorseTha
                 const double six_ratio = six->mag_std_after / floor;
                 worst_ratio = std::max(worst_ratio, ratio);
 
-                const sim::TiltSweep sweep(2.0, 1.0, false);
-                const auto sweeps = sim::record(sweep, model, 100.0, sweep.period_s() + 1.0, seed + 1000);
+                const auto sweeps = testing::paper_sweeps(model, seed + 1000);
                 auto in_counts = [&](Coefficients c) {
                     c.K *= unit;
                     c.b /= unit;
                     return c;
                 };
-                const TiltRms a = sweep_tilt(sweeps, in_counts(automatic->coefficients));
-                const TiltRms s = sweep_tilt(sweeps, in_counts(six->coefficients));
+                const testing::TiltRms a = testing::sweep_tilt(sweeps, in_counts(automatic->coefficients));
+                const testing::TiltRms s = testing::sweep_tilt(sweeps, in_counts(six->coefficients));
                 // The frame six faces allow: six-position's K (its differences of opposite faces carry no
                 // bias) with the bias the magnitudes give.
                 Coefficients faces_frame = six->coefficients;
                 faces_frame.b = automatic->coefficients.b;
-                const TiltRms f = sweep_tilt(sweeps, in_counts(faces_frame));
+                const testing::TiltRms f = testing::sweep_tilt(sweeps, in_counts(faces_frame));
                 int held = 0;
                 for (ParameterState p : automatic->parameter_states)
                     held += p == ParameterState::kHeld ? 1 : 0;

@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 
 #include "calib/model.h"
+#include "calib/reading.h"
 #include "calib/recording.h"
 #include "sim/physics.h"
 
@@ -125,7 +126,7 @@ inline SampledRecording sample_motion(const sim::Motion& motion, const sim::Erro
     const double counts_per_g = model.scale.mean();
     const double unit = units == Units::kCounts ? 1.0
         : units == Units::kG                    ? 1.0 / counts_per_g
-                                               : 9.80665 / counts_per_g;
+                                                : 9.80665 / counts_per_g;
     out.per_g = counts_per_g * unit;
     out.rec.source = "simulated";
     out.rec.units = units;
@@ -143,6 +144,57 @@ inline SampledRecording sample_motion(const sim::Motion& motion, const sim::Erro
         out.truth_g.push_back(g);
     }
     return out;
+}
+
+// The six-pose acceptance recording: six faces placed by hand with `placement_deg` of error, held 8 s with
+// 2 s moves and hand tremor, 2 mg of noise, through the paper's error model of `seed`.
+struct HandPlacedFaces {
+    sim::ErrorModel model;
+    SampledRecording sampled;
+};
+inline HandPlacedFaces hand_placed_face_recording(
+    double placement_deg, double rate_hz, Units units, uint64_t seed)
+{
+    HandPlacedFaces out { sim::ErrorModel::paper_like(seed), {} };
+    sim::PoseSequence::Options o;
+    o.hold_s = 8.0;
+    o.move_s = 2.0;
+    o.loop = false;
+    o.tremor_g = 0.02;
+    o.tremor_seed = seed;
+    const sim::PoseSequence faces(hand_placed_faces(placement_deg, seed), o);
+    out.sampled = sample_motion(faces, out.model, rate_hz, faces.period_s() + 1.0, 0.002, units, seed);
+    return out;
+}
+
+// The paper's three pitch/roll sweeps through `model`, at 100 Hz.
+inline std::vector<sim::RecordedSample> paper_sweeps(const sim::ErrorModel& model, uint64_t seed)
+{
+    const sim::TiltSweep sweep(2.0, 1.0, false);
+    return sim::record(sweep, model, 100.0, sweep.period_s() + 1.0, seed);
+}
+
+struct TiltRms {
+    double pitch = 0, roll = 0;
+};
+
+// RMS pitch and roll error over the still samples of `sweeps`, calibrated by coefficients in counts.
+inline TiltRms sweep_tilt(
+    const std::vector<sim::RecordedSample>& sweeps, const Coefficients& counts_coefficients)
+{
+    double sp = 0, sr = 0;
+    size_t n = 0;
+    for (const auto& s : sweeps) {
+        if (!s.is_static)
+            continue;
+        const Tilt m = tilt_of(counts_coefficients.apply(s.counts)), t = tilt_of(s.truth_g);
+        double dr = m.roll_deg - t.roll_deg;
+        dr -= 360.0 * std::round(dr / 360.0);
+        sp += (m.pitch_deg - t.pitch_deg) * (m.pitch_deg - t.pitch_deg);
+        sr += dr * dr;
+        ++n;
+    }
+    return { std::sqrt(sp / static_cast<double>(n)), std::sqrt(sr / static_cast<double>(n)) };
 }
 
 } // namespace acceld::calib::testing
