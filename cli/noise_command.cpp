@@ -61,7 +61,7 @@ bool write_file(const std::string& path, const std::string& text)
 }
 
 // The most device samples a --duration recording keeps (32 bytes each in memory): an hour at 3200 Hz,
-// 14 hours at 200 Hz.
+// 16.7 hours at 200 Hz.
 constexpr double kMaxRecordedSamples = 12e6;
 
 // Records args.duration_s through the daemon: every device sample at the native rate (RAW, watch
