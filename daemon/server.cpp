@@ -814,18 +814,8 @@ struct Server::Impl final : CalibrationClients {
             any = true;
             for (auto& [fd, cp] : clients) {
                 Client& c = *cp;
-                if (!c.watching || !c.native || c.dead)
-                    continue;
-                if (c.pending() + native_line.size() + 32 > config.socket.client_queue_bytes) {
-                    ++c.dropped_pending;
-                    ++c.dropped_total;
-                    ++messages_dropped;
-                    continue;
-                }
-                c.out += native_line;
-                close_sample(c.out, c.dropped_pending);
-                c.dropped_pending = 0;
-                ++c.sent_samples;
+                if (c.watching && c.native && !c.dead)
+                    queue_stream_line(c, native_line);
             }
         }
         return any;
@@ -857,17 +847,24 @@ struct Server::Impl final : CalibrationClients {
             std::string& line = c.raw ? raw_line : sample_line;
             if (line.empty())
                 append_sample_open(line, make_reading(s, !c.raw, unix_offset), config.sensor.gravity);
-            if (c.pending() + line.size() + 32 > config.socket.client_queue_bytes) {
-                ++c.dropped_pending;
-                ++c.dropped_total;
-                ++messages_dropped;
-                continue;
-            }
-            c.out += line;
-            close_sample(c.out, c.dropped_pending);
-            c.dropped_pending = 0;
-            ++c.sent_samples;
+            queue_stream_line(c, line);
         }
+    }
+
+    // Queues one streamed line (SAMPLE or RAW, still open) for a watcher, or drops it whole when the
+    // watcher's queue is full; the count of drops rides on the next line that goes out.
+    void queue_stream_line(Client& c, const std::string& line)
+    {
+        if (c.pending() + line.size() + 32 > config.socket.client_queue_bytes) {
+            ++c.dropped_pending;
+            ++c.dropped_total;
+            ++messages_dropped;
+            return;
+        }
+        c.out += line;
+        close_sample(c.out, c.dropped_pending);
+        c.dropped_pending = 0;
+        ++c.sent_samples;
     }
 
     // ----- calibration (the controller's; the loop gives it clients and samples) ---------------
