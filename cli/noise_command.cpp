@@ -158,13 +158,14 @@ int record_from_daemon(const NoiseArgs& args, const ClientOptions& client, calib
         const uint64_t n = seq->get<uint64_t>();
         if (last_seq && n > *last_seq + 1)
             lost += n - *last_seq - 1;
-        last_seq = n;
-        gaps += j->value("gap", false) ? 1 : 0;
-        dropped += j->value("dropped", 0u);
-        if (!args.output_rate) {
+        if (!last_seq && !args.output_rate) {
+            // The stream's rate and counts per g hold for the whole watch: read them once.
             config.rate_hz = j->value("rate_hz", config.rate_hz);
             config.lsb_per_g = j->value("lsb_per_g", config.lsb_per_g);
         }
+        last_seq = n;
+        gaps += j->value("gap", false) ? 1 : 0;
+        dropped += j->value("dropped", 0u);
         rec.t.push_back(t - first);
         rec.h.emplace_back((*raw)[0].get<double>(), (*raw)[1].get<double>(), (*raw)[2].get<double>());
         const double elapsed = t - first;
