@@ -74,6 +74,18 @@ rm -rf --one-file-system "$work"
 mkdir -p "$work"
 cd "$work"
 
+# --- The kernel and its modules, unpacked from Debian's package. Before the debootstrap step: CI starts
+# the arm64 cross build, which adds an architecture to apt, once that step is announced, and apt's cache
+# must not change under this download. ---
+step "kernel package"
+mkdir -p dl kernel
+chmod 0777 dl  # apt downloads as _apt
+(cd dl && apt-get download -qq "$image_pkg=$kdeb_version")
+dpkg-deb -x dl/*.deb kernel
+vmlinuz=kernel/boot/vmlinuz-$kver
+[ -f "$vmlinuz" ] || die "no $vmlinuz in $image_pkg"
+depmod -b kernel "$kver"  # the package ships no modules.dep
+
 # --- Root filesystem: minbase, systemd as PID 1, the package's dependencies preinstalled. It runs
 # in the background while the kernel side is prepared: most of its time is spent waiting. ---
 step "debootstrap (in the background)"
@@ -88,16 +100,6 @@ mkdir -p rootfs
 $sudo mount -t tmpfs -o size=3G,mode=0755 acceld-test-rootfs rootfs
 $sudo debootstrap --variant=minbase --include="$include" bookworm rootfs "$mirror" >debootstrap.log 2>&1 &
 debootstrap_pid=$!
-
-# --- The kernel and its modules, unpacked from Debian's package. ---
-step "kernel package"
-mkdir -p dl kernel
-chmod 0777 dl  # apt downloads as _apt
-(cd dl && apt-get download -qq "$image_pkg=$kdeb_version")
-dpkg-deb -x dl/*.deb kernel
-vmlinuz=kernel/boot/vmlinuz-$kver
-[ -f "$vmlinuz" ] || die "no $vmlinuz in $image_pkg"
-depmod -b kernel "$kver"  # the package ships no modules.dep
 
 # --- gpio-sim and irq_sim, built out of tree from the matching linux-source. ---
 # 6.1 does not export irq_to_desc(); generic_handle_irq() is the exported way to run the handler.
