@@ -485,6 +485,9 @@ int clients_within_descriptor_limit(int max_clients, uint64_t descriptor_limit)
 Result<Config> load_config(const std::string& path)
 {
     // Read without blocking and only from a regular file: a FIFO, a directory or /dev/zero is refused.
+    // /dev/null is the usual "no settings file" (as for acceld-mqtt): the built-in defaults.
+    if (path == "/dev/null")
+        return parse_config("", path);
     auto text = read_regular_file(path, kMaxConfigBytes);
     if (!text)
         return text.error().with_context("configuration");

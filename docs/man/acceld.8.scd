@@ -40,8 +40,8 @@ with *sd-daemon*(3) priority prefixes, so the journal keeps their levels.
 
 *--config* _FILE_
 	Read the configuration from _FILE_ (default: _/etc/acceld/acceld.toml_). When the default file
-	does not exist the built-in defaults are used; a file named with *--config* must exist. The keys are
-	described in *acceld.toml*(5).
+	does not exist the built-in defaults are used; a file named with *--config* must exist, and
+	_/dev/null_ names the built-in defaults. The keys are described in *acceld.toml*(5).
 
 *--socket* _PATH_
 	Listen on _PATH_ instead of *socket.path*. Ignored when systemd passes the socket.

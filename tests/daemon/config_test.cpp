@@ -190,6 +190,16 @@ TEST_F(ConfigFile, AFifoIsRefusedWithoutWaitingForAWriter)
     EXPECT_NE(c.error().message().find("a FIFO"), std::string::npos) << c.error().message();
 }
 
+TEST_F(ConfigFile, DevNullIsTheBuiltInDefaults)
+{
+    auto c = load_config("/dev/null");
+    ASSERT_TRUE(c.ok()) << c.error().message();
+    const Config defaults;
+    EXPECT_EQ(c->sensor.rate_hz, defaults.sensor.rate_hz);
+    EXPECT_EQ(c->socket.path, defaults.socket.path);
+    EXPECT_EQ(c->state_dir, defaults.state_dir);
+}
+
 TEST_F(ConfigFile, DevZeroAndHugeFilesAreRefused)
 {
     auto zero = load_config("/dev/zero");
