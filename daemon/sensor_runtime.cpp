@@ -62,9 +62,6 @@ Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& confi
     impl->sampler = std::make_unique<driver::Sampler>(
         *impl->source.bus, sc, impl->clock, *impl->ring, impl->source.interrupt);
     impl->seen = impl->ring->next_position();
-    const double averaging = std::max(1.0, std::ceil(impl->sampler->plan().averaging));
-    impl->device_ring = std::make_unique<RingBuffer<driver::DeviceSample>>(
-        config.sensor.ring_capacity * static_cast<size_t>(averaging));
     return std::unique_ptr<SensorRuntime>(new SensorRuntime(std::move(impl)));
 }
 
@@ -135,6 +132,12 @@ const RingBuffer<driver::Sample>& SensorRuntime::ring() const
 
 void SensorRuntime::set_device_tap(bool on)
 {
+    // Allocated by the first tap, not at start: ring_capacity x averaging slots, 640 KiB at the defaults.
+    if (on && !impl_->device_ring) {
+        const double averaging = std::max(1.0, std::ceil(impl_->sampler->plan().averaging));
+        impl_->device_ring = std::make_unique<RingBuffer<driver::DeviceSample>>(
+            impl_->config.sensor.ring_capacity * static_cast<size_t>(averaging));
+    }
     impl_->device_tap = on;
     impl_->sampler->tap_device_samples(on ? impl_->device_ring.get() : nullptr);
 }

@@ -53,8 +53,9 @@ public:
 
     const RingBuffer<driver::Sample>& ring() const;
     // Every device sample at the native rate, unaveraged, while the tap is on (off at start, so that
-    // a daemon nobody asks for them pays nothing per device sample). The ring holds as long a time as
-    // ring(): sensor.ring_capacity times the averaging.
+    // a daemon nobody asks for them pays nothing per device sample, nor their memory). The ring holds as
+    // long a time as ring(): sensor.ring_capacity times the averaging. device_ring() exists once the
+    // tap has been on.
     void set_device_tap(bool on);
     bool device_tap() const;
     const RingBuffer<driver::DeviceSample>& device_ring() const;

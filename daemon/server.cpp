@@ -671,8 +671,8 @@ struct Server::Impl final : CalibrationClients {
         } else {
             if (native_watchers++ == 0) {
                 // The ring holds whatever a previous tap left: start after it.
-                device_cursor = sensor.device_ring().next_position();
                 sensor.set_device_tap(true);
+                device_cursor = sensor.device_ring().next_position();
             }
             send_control(c,
                 to_line(protocol::watch_object(protocol::NativeWatch {
