@@ -181,6 +181,27 @@ TEST(NativeWatch, TheLimitRefusesWithAClearErrorAndMalformedRequestsAreNamed)
     EXPECT_EQ(d.stop(), 0);
 }
 
+TEST(NativeWatch, ZeroNativeWatchersDisablesThemAndTheOutputStreamGoesOn)
+{
+    TestDaemon d({ "--simulate" }, "[socket]\nmax_native_watchers = 0\n");
+    ASSERT_TRUE(d.wait_ready()) << d.log();
+    TestClient c(d.socket());
+    c.send({ { "cmd", "watch" }, { "native", true } });
+    auto refused = c.next_of("ERROR");
+    ASSERT_TRUE(refused);
+    EXPECT_EQ((*refused)["code"], "unavailable");
+    EXPECT_NE(
+        (*refused)["message"].get<std::string>().find("socket.max_native_watchers = 0"), std::string::npos)
+        << (*refused)["message"];
+    const json st = status_of(c);
+    EXPECT_EQ(st["clients"]["max_native"], 0);
+    EXPECT_EQ(st["clients"]["native_watching"], 0);
+    c.send({ { "cmd", "watch" } });
+    ASSERT_TRUE(c.next_of("WATCH"));
+    ASSERT_TRUE(c.next_of("SAMPLE"));
+    EXPECT_EQ(d.stop(), 0);
+}
+
 TEST(NativeWatch, ASlowNativeWatcherLosesWholeMessagesAndSeesThemAsASeqJump)
 {
     // 800 Hz native, about 100 KB/s of RAW: the slow client's small buffers fill within a second.
