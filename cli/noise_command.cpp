@@ -79,6 +79,10 @@ int record_from_daemon(const NoiseArgs& args, const ClientOptions& client, calib
         std::fprintf(stderr, "accelctl noise: %s\n", e.message().c_str());
         return kExitUnavailable;
     };
+    auto fail_reply = [](const json& error) {
+        std::fprintf(stderr, "accelctl noise: %s\n", error.value("message", std::string("error")).c_str());
+        return exit_code_for(error.value("code", std::string()));
+    };
     if (auto st = conn->send({ { "cmd", "status" } }); !st)
         return fail_io(st.error());
     json status;
@@ -87,10 +91,8 @@ int record_from_daemon(const NoiseArgs& args, const ClientOptions& client, calib
         if (!j)
             return fail_io(j.error());
         const std::string cls = j->value("class", "");
-        if (cls == "ERROR") {
-            std::fprintf(stderr, "accelctl noise: %s\n", j->value("message", std::string("error")).c_str());
-            return exit_code_for(j->value("code", std::string()));
-        }
+        if (cls == "ERROR")
+            return fail_reply(*j);
         if (cls == "STATUS") {
             status = std::move(*j);
             break;
@@ -139,10 +141,8 @@ int record_from_daemon(const NoiseArgs& args, const ClientOptions& client, calib
         if (!j)
             return fail_io(j.error());
         const std::string cls = j->value("class", "");
-        if (cls == "ERROR") {
-            std::fprintf(stderr, "accelctl noise: %s\n", j->value("message", std::string("error")).c_str());
-            return exit_code_for(j->value("code", std::string()));
-        }
+        if (cls == "ERROR")
+            return fail_reply(*j);
         if (cls != stream)
             continue;
         const auto raw = j->find("raw");
