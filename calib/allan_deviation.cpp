@@ -209,8 +209,19 @@ Result<NoiseAnalysis> analyse_noise(const Recording& rec, const NoiseOptions& op
     out.samples = rec.size();
     out.units = rec.units;
     const size_t n = rec.size();
-    if (n < 100)
-        return Error(EINVAL, rec.source + ": " + std::to_string(n) + " samples; record at least 10 s");
+    constexpr size_t kMinSamples = 100;
+    if (n < kMinSamples) {
+        // Said in time at the recording's own rate: at 1 Hz output a device may sample at 3.125 Hz.
+        std::string hint;
+        if (rec.has_time() && n >= 2 && rec.t.back() > rec.t.front()) {
+            const double rate = static_cast<double>(n - 1) / (rec.t.back() - rec.t.front());
+            hint = ": record at least " + fixed(std::ceil(static_cast<double>(kMinSamples) / rate - 1e-6), 0)
+                + " s at its " + fixed(rate, 3) + " Hz";
+        }
+        return Error(EINVAL,
+            rec.source + ": " + std::to_string(n) + " samples, fewer than the " + std::to_string(kMinSamples)
+                + " an Allan deviation needs" + hint);
+    }
 
     if (rec.has_time()) {
         const double span = rec.t.back() - rec.t.front();

@@ -157,6 +157,12 @@ TEST(NoiseFigures, RefusesAShortRecordingAndOneWithoutARate)
 {
     auto rec = noisy_still(100.0, 5.0, 3e-4, 0.0, 1);
     EXPECT_FALSE(analyse_noise(rec, {}).ok());
+    // Ten seconds at a 1 Hz output's 3.125 Hz device rate: the refusal says how long to record.
+    auto slow = analyse_noise(noisy_still(3.125, 10.0, 3e-4, 0.0, 1), {});
+    ASSERT_FALSE(slow.ok());
+    const std::string why = slow.error().message();
+    EXPECT_NE(why.find("fewer than the 100"), std::string::npos) << why;
+    EXPECT_NE(why.find("record at least 32 s at its 3.125 Hz"), std::string::npos) << why;
     rec = noisy_still(100.0, 30.0, 3e-4, 0.0, 1);
     rec.t.clear();
     EXPECT_FALSE(analyse_noise(rec, {}).ok());
