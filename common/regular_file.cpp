@@ -160,6 +160,30 @@ Status save_file(const std::string& path, std::string_view text, SaveTarget targ
     return write_in_place(path, text);
 }
 
+Status check_save_target(const std::string& path, SaveTarget target)
+{
+    struct stat st { };
+    if (::stat(path.c_str(), &st) == 0) {
+        if (S_ISDIR(st.st_mode) || S_ISBLK(st.st_mode)
+            || (target == SaveTarget::kRegularFileOnly && !S_ISREG(st.st_mode)))
+            return Error(EINVAL, path + ": " + describe_file_type(st.st_mode) + ", not a regular file");
+        if (!S_ISREG(st.st_mode))
+            return {}; // written in place, as save_file does
+    } else if (errno != ENOENT) {
+        return Error::from_errno(errno, "looking at " + path);
+    }
+    // A file is saved through a temporary beside it: its directory must take one.
+    const std::string dir = directory_of(path);
+    if (::stat(dir.c_str(), &st) != 0)
+        return Error::from_errno(errno, path + ": its directory " + dir);
+    if (!S_ISDIR(st.st_mode))
+        return Error(
+            ENOTDIR, path + ": " + dir + " is " + describe_file_type(st.st_mode) + ", not a directory");
+    if (::access(dir.c_str(), W_OK) != 0)
+        return Error::from_errno(errno, path + ": its directory " + dir);
+    return {};
+}
+
 std::string describe_file_type(unsigned mode)
 {
     switch (mode & S_IFMT) {

@@ -57,6 +57,10 @@ enum class SaveTarget {
 // refused (kRegularFileOnly); a FIFO nobody reads is refused at once instead of blocking.
 Status save_file(const std::string& path, std::string_view text, SaveTarget target = SaveTarget::kAnyFile);
 
+// Whether save_file(path, ..., target) could write, found without writing: for a command that would
+// otherwise learn only after a long recording that its output path is a directory or has none.
+Status check_save_target(const std::string& path, SaveTarget target = SaveTarget::kAnyFile);
+
 // ".<name>.acceld-save-" beside `path`: what save_file's temporaries start with (six mkstemp
 // characters follow), a name no user gives a file.
 std::string save_temporary_prefix(const std::string& path);

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 // RegularFile: a FIFO, a directory or a device never blocks and is refused; sizes are bounded.
+#include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -94,6 +95,26 @@ TEST_F(RegularFileTest, ProcFileWithSizeZeroIsReadToItsEnd)
     auto bounded = read_regular_file("/proc/self/status", 16);
     ASSERT_FALSE(bounded);
     EXPECT_EQ(bounded.error().code(), EFBIG);
+}
+
+TEST_F(RegularFileTest, CheckSaveTargetSaysWhatSaveFileWouldRefuseAndWritesNothing)
+{
+    EXPECT_TRUE(check_save_target(dir_ + "/new.csv"));
+    EXPECT_TRUE(check_save_target(write("old.csv", "kept")));
+    EXPECT_TRUE(check_save_target("/dev/null")); // written in place
+    auto is_dir = check_save_target(dir_);
+    ASSERT_FALSE(is_dir);
+    EXPECT_NE(is_dir.error().message().find("a directory"), std::string::npos) << is_dir.error().message();
+    auto no_dir = check_save_target(dir_ + "/missing/new.csv");
+    ASSERT_FALSE(no_dir);
+    EXPECT_EQ(no_dir.error().code(), ENOENT);
+    auto file_as_dir = check_save_target(dir_ + "/old.csv/new.csv");
+    ASSERT_FALSE(file_as_dir);
+    EXPECT_EQ(file_as_dir.error().code(), ENOTDIR);
+    EXPECT_FALSE(check_save_target("/dev/null", SaveTarget::kRegularFileOnly));
+    // Nothing was created or changed.
+    EXPECT_NE(::access((dir_ + "/new.csv").c_str(), F_OK), 0);
+    EXPECT_EQ(*read_regular_file(dir_ + "/old.csv", 64), "kept");
 }
 
 TEST(QuotedExcerpt, CutsLongTextAndSaysItsSize)
