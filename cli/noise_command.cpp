@@ -8,7 +8,6 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
@@ -20,6 +19,7 @@
 #include "calib/noise_report.h"
 #include "calib/recording.h"
 #include "cli/exit_codes.h"
+#include "common/regular_file.h"
 #include "protocol/client_connection.h"
 
 namespace acceld::cli {
@@ -51,14 +51,6 @@ struct Configuration {
     bool full_resolution = true;
     double lsb_per_g = 0; // 0: unknown
 };
-
-bool write_file(const std::string& path, const std::string& text)
-{
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.close();
-    return static_cast<bool>(out);
-}
 
 // The most device samples a --duration recording keeps (32 bytes each in memory): an hour at 3200 Hz,
 // 16.7 hours at 200 Hz.
@@ -197,6 +189,16 @@ int run_noise(const NoiseArgs& args, const ClientOptions& client)
         std::fprintf(stderr, "accelctl noise: --output-rate applies to --duration only\n");
         return kExitUsage;
     }
+    // A recording takes minutes: learn before it, not after, that an output path cannot be written.
+    for (const std::string* out : { &args.save, &args.kalibr, &args.report }) {
+        if (out->empty())
+            continue;
+        if (auto st = check_save_target(*out); !st) {
+            std::fprintf(stderr, "accelctl noise: %s\n", st.error().message().c_str());
+            return kExitCantCreate;
+        }
+    }
+    int rc = kExitOk;
     calib::Recording rec;
     Configuration config { 0, args.range_g, !args.ten_bit };
     std::vector<std::string> notes;
@@ -220,8 +222,8 @@ int run_noise(const NoiseArgs& args, const ClientOptions& client)
             rec.units = u;
         }
     } else {
-        if (int rc = record_from_daemon(args, client, rec, config, notes); rc != kExitOk)
-            return rc;
+        if (int recorded = record_from_daemon(args, client, rec, config, notes); recorded != kExitOk)
+            return recorded;
         if (config.lsb_per_g > 0)
             options.lsb_per_g = config.lsb_per_g;
         if (!args.save.empty()) {
@@ -235,9 +237,10 @@ int run_noise(const NoiseArgs& args, const ClientOptions& client)
                     decimals, rec.h[i].y(), decimals, rec.h[i].z());
                 csv += line;
             }
-            if (!write_file(args.save, csv)) {
-                std::fprintf(stderr, "accelctl noise: writing %s failed\n", args.save.c_str());
-                return kExitCantCreate;
+            // Failing here, the figures are still worth showing: the record is not made again.
+            if (auto st = save_file(args.save, csv); !st) {
+                std::fprintf(stderr, "accelctl noise: --save: %s\n", st.error().message().c_str());
+                rc = kExitCantCreate;
             }
         }
     }
@@ -256,17 +259,20 @@ int run_noise(const NoiseArgs& args, const ClientOptions& client)
     else
         std::fputs(calib::noise_table(analysis.value(), datasheet).c_str(), stdout);
 
-    if (!args.kalibr.empty() && !write_file(args.kalibr, calib::kalibr_imu_yaml(analysis.value()))) {
-        std::fprintf(stderr, "accelctl noise: writing %s failed\n", args.kalibr.c_str());
-        return kExitCantCreate;
+    if (!args.kalibr.empty()) {
+        if (auto st = save_file(args.kalibr, calib::kalibr_imu_yaml(analysis.value())); !st) {
+            std::fprintf(stderr, "accelctl noise: --kalibr: %s\n", st.error().message().c_str());
+            rc = kExitCantCreate;
+        }
     }
-    if (!args.report.empty()
-        && !write_file(
-            args.report, calib::render_allan_svg("accelctl noise " + rec.source, analysis.value()))) {
-        std::fprintf(stderr, "accelctl noise: writing the report %s failed\n", args.report.c_str());
-        return kExitCantCreate;
+    if (!args.report.empty()) {
+        const std::string svg = calib::render_allan_svg("accelctl noise " + rec.source, analysis.value());
+        if (auto st = save_file(args.report, svg); !st) {
+            std::fprintf(stderr, "accelctl noise: --report: %s\n", st.error().message().c_str());
+            rc = kExitCantCreate;
+        }
     }
-    return kExitOk;
+    return rc;
 }
 
 } // namespace

@@ -149,7 +149,9 @@ opens the sensor's I2C bus directly, and *fit* calibrates from a recording file.
 	*--duration* _SECONDS_
 		Record that long through the daemon instead (10 to 86400 s): every device sample at the
 		ADXL345's native rate, unaveraged (the daemon's *RAW* stream), at most 12 million samples;
-		*--save* _FILE_ keeps the recording as CSV (whole counts).
+		*--save* _FILE_ keeps the recording as CSV (whole counts). Each output path (*--save*,
+		*--kalibr*, *--report*) is checked before the recording starts; one that cannot be written
+		after it is said, and the figures are still printed (exit 73).
 
 	*--output-rate*
 		With *--duration*: record the daemon's averaged output samples (*sensor.rate_hz*) instead
@@ -210,7 +212,8 @@ The codes follow *sysexits.h*:
 	sensor is absent, nothing to export; *probe*: the bus or the sensor cannot be reached.
 
 *73*
-	A file could not be written (*calibration export*, *fit --output*, *fit --report*).
+	A file could not be written (*calibration export*, *fit --output*, *fit --report*, and
+	*noise*'s *--save*, *--kalibr* and *--report*).
 
 *75*
 	Try again later: a calibration is already running, or the daemon serves its maximum of clients.

@@ -133,6 +133,31 @@ TEST(NoiseCommand, OutputRateRecordsTheAveragedSamplesTheDaemonServes)
     EXPECT_EQ(d.stop(), 0);
 }
 
+TEST(NoiseCommand, AnOutputPathItCannotWriteIsRefusedBeforeRecording)
+{
+    const std::string dir = ::testing::TempDir() + "noise-outputs";
+    std::filesystem::create_directories(dir);
+    // No daemon at the socket: a refusal that comes first was found before any recording began.
+    const std::string socket = dir + "/no-daemon.sock";
+    std::string out, err;
+    EXPECT_EQ(run_program({ ACCELCTL_BINARY, "--socket", socket, "noise", "--duration", "60", "--save", dir },
+                  &out, 120000, &err),
+        73);
+    EXPECT_NE(err.find(dir + ": a directory, not a regular file"), std::string::npos) << err;
+    EXPECT_EQ(run_program({ ACCELCTL_BINARY, "--socket", socket, "noise", "--duration", "60", "--report",
+                              dir + "/missing/allan.svg" },
+                  &out, 120000, &err),
+        73);
+    EXPECT_NE(err.find("its directory " + dir + "/missing"), std::string::npos) << err;
+    // A writable path goes on to the recording, which finds no daemon.
+    EXPECT_EQ(run_program({ ACCELCTL_BINARY, "--socket", socket, "noise", "--duration", "60", "--kalibr",
+                              dir + "/imu.yaml" },
+                  &out, 120000, &err),
+        69);
+    EXPECT_FALSE(std::filesystem::exists(dir + "/imu.yaml"));
+    std::filesystem::remove_all(dir);
+}
+
 TEST(NoiseCommand, RefusesARecordLongerThanItKeeps)
 {
     // 86400 s at 3200 Hz would be 276 million device samples.

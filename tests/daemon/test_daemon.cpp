@@ -231,24 +231,31 @@ bool TestClient::closed_by_peer(int timeout_ms)
     return false;
 }
 
-int run_program(const std::vector<std::string>& argv, std::string* out, int timeout_ms)
+int run_program(const std::vector<std::string>& argv, std::string* out, int timeout_ms, std::string* err)
 {
-    char tmpl[] = "/tmp/acceld-run-XXXXXX";
-    const int fd = ::mkstemp(tmpl);
-    ::close(fd);
-    const pid_t pid = spawn(argv, tmpl, "/dev/null");
+    char out_path[] = "/tmp/acceld-run-XXXXXX";
+    char err_path[] = "/tmp/acceld-run-err-XXXXXX";
+    ::close(::mkstemp(out_path));
+    if (err)
+        ::close(::mkstemp(err_path));
+    const pid_t pid = spawn(argv, out_path, err ? err_path : "/dev/null");
     int rc = pid > 0 ? wait_pid(pid, timeout_ms) : -1;
     if (rc == -1 && pid > 0) {
         ::kill(pid, SIGKILL);
         wait_pid(pid, 2000);
     }
-    if (out) {
-        std::ifstream in(tmpl);
-        std::stringstream ss;
-        ss << in.rdbuf();
-        *out = ss.str();
-    }
-    ::unlink(tmpl);
+    auto take = [](const char* path, std::string* into) {
+        if (into) {
+            std::ifstream in(path);
+            std::stringstream ss;
+            ss << in.rdbuf();
+            *into = ss.str();
+        }
+        ::unlink(path);
+    };
+    take(out_path, out);
+    if (err)
+        take(err_path, err);
     return rc;
 }
 

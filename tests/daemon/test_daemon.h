@@ -67,7 +67,9 @@ private:
     nlohmann::json version_;
 };
 
-// Runs a program to completion; returns its exit status and captures its stdout.
-int run_program(const std::vector<std::string>& argv, std::string* out, int timeout_ms = 120000);
+// Runs a program to completion; returns its exit status and captures its stdout (and its stderr, when
+// `err` is given).
+int run_program(const std::vector<std::string>& argv, std::string* out, int timeout_ms = 120000,
+    std::string* err = nullptr);
 
 } // namespace acceld::test
