@@ -235,11 +235,22 @@ Result<NoiseAnalysis> analyse_noise(const Recording& rec, const NoiseOptions& op
             dt.push_back(rec.t[i] - rec.t[i - 1]);
         std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
         const double median = dt[dt.size() / 2];
-        size_t holes = 0;
-        for (size_t i = 1; i < n; ++i)
-            holes += (rec.t[i] - rec.t[i - 1]) > 1.5 * median ? 1 : 0;
-        if (median > 0)
-            out.rate_hz = 1.0 / median;
+        // The rate is the mean of the intervals that are not holes, not 1 / median: timestamps
+        // written to the microsecond make 312.5 us intervals 312 or 313, and a median of those is
+        // 0.16 % off at 3200 Hz.
+        size_t holes = 0, regular = 0;
+        double regular_s = 0;
+        for (size_t i = 1; i < n; ++i) {
+            const double step = rec.t[i] - rec.t[i - 1];
+            if (step > 1.5 * median) {
+                ++holes;
+            } else {
+                ++regular;
+                regular_s += step;
+            }
+        }
+        if (regular > 0 && regular_s > 0)
+            out.rate_hz = static_cast<double>(regular) / regular_s;
         if (holes > 0)
             out.warnings.push_back(std::to_string(holes)
                 + " gaps in the timestamps; the samples are taken as evenly spaced at "

@@ -153,6 +153,21 @@ TEST(NoiseFigures, RefusesARecordingThatMoved)
     EXPECT_NE(a.error().message().find("moved"), std::string::npos) << a.error().message();
 }
 
+TEST(NoiseFigures, TheRateOfMicrosecondTimestampsAt3200HzIsExact)
+{
+    // The daemon's "mono" has six decimals: at 3200 Hz the intervals read 312 or 313 us. Ten seconds
+    // and one sample, as accelctl noise --duration 10 stops, are ten seconds.
+    auto rec = noisy_still(3200.0, 10.0, 3e-4, 0.0, 1);
+    rec.t.push_back(10.0);
+    rec.h.push_back(rec.h.back());
+    for (double& t : rec.t)
+        t = std::round(t * 1e6) / 1e6;
+    auto a = analyse_noise(rec, {});
+    ASSERT_TRUE(a.ok()) << a.error().message();
+    EXPECT_NEAR(a->rate_hz, 3200.0, 0.01);
+    EXPECT_TRUE(a->warnings.empty()) << a->warnings.front();
+}
+
 TEST(NoiseFigures, RefusesAShortRecordingAndOneWithoutARate)
 {
     auto rec = noisy_still(100.0, 5.0, 3e-4, 0.0, 1);
