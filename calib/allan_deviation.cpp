@@ -260,7 +260,10 @@ Result<NoiseAnalysis> analyse_noise(const Recording& rec, const NoiseOptions& op
     } else {
         return Error(EINVAL, rec.source + ": the recording has no time column; give the sample rate");
     }
-    out.duration_s = static_cast<double>(n) / out.rate_hz;
+    // The time covered: with timestamps, their span and one interval, so that samples lost on the way
+    // do not shorten it below what was recorded.
+    out.duration_s = rec.has_time() ? rec.t.back() - rec.t.front() + 1.0 / out.rate_hz
+                                    : static_cast<double>(n) / out.rate_hz;
     if (out.duration_s < 10)
         return Error(
             EINVAL, rec.source + ": " + fixed(out.duration_s, 1) + " s recorded; at least 10 s are needed");

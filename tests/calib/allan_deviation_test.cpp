@@ -166,6 +166,15 @@ TEST(NoiseFigures, TheRateOfMicrosecondTimestampsAt3200HzIsExact)
     ASSERT_TRUE(a.ok()) << a.error().message();
     EXPECT_NEAR(a->rate_hz, 3200.0, 0.01);
     EXPECT_TRUE(a->warnings.empty()) << a->warnings.front();
+    // Samples lost on the way leave a hole, not a shorter recording.
+    rec.t.erase(rec.t.begin() + 16000, rec.t.begin() + 16100);
+    rec.h.erase(rec.h.begin() + 16000, rec.h.begin() + 16100);
+    auto holed = analyse_noise(rec, {});
+    ASSERT_TRUE(holed.ok()) << holed.error().message();
+    EXPECT_NEAR(holed->duration_s, 10.0, 0.001);
+    EXPECT_NEAR(holed->rate_hz, 3200.0, 0.01);
+    ASSERT_EQ(holed->warnings.size(), 1u);
+    EXPECT_NE(holed->warnings[0].find("1 gaps"), std::string::npos) << holed->warnings[0];
 }
 
 TEST(NoiseFigures, RefusesAShortRecordingAndOneWithoutARate)
