@@ -37,10 +37,11 @@ fi
 
 cmake -S "$repo" -B "$build" -DCMAKE_TOOLCHAIN_FILE="$repo/cmake/toolchain-arm64.cmake" \
   -DCMAKE_INSTALL_PREFIX=/usr -DCMAKE_BUILD_TYPE=RelWithDebInfo -DACCELD_WERROR=ON \
-  -DACCELD_BUILD_BENCHMARKS=OFF "$@" >&2
+  -DACCELD_BUILD_BENCHMARKS=OFF -DACCELD_BUILD_HARDENING_TESTS=OFF "$@" >&2
 cmake --build "$build" -j"$(nproc)" >&2
-# The hardening suite is left out: under qemu-user the daemon's RSS is the emulator's, and qemu does
-# not pass SO_PEERGROUPS through, which the admin-group checks rely on. It runs natively in CI.
+# The hardening suite is left out, and not even compiled: under qemu-user the daemon's RSS is the
+# emulator's, and qemu does not pass SO_PEERGROUPS through, which the admin-group checks rely on. It runs
+# natively in CI.
 ctest --test-dir "$build" --output-on-failure -j"$(nproc)" -LE hardening >&2
 
 # dpkg-shlibdeps reads the arm64 binaries with the cross objdump and looks the libraries up in

@@ -15,6 +15,13 @@ target_include_directories(hardening_harness PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(hardening_harness PRIVATE ACCELD_PATH="$<TARGET_FILE:acceld>")
 add_dependencies(hardening_harness acceld)
 
+# The arm64 cross build runs no hardening test (under qemu-user their timing means nothing), so it
+# need not compile them; the harness stays, for the other suites that start a daemon.
+option(ACCELD_BUILD_HARDENING_TESTS "Build the hardening test programs" ON)
+if(NOT ACCELD_BUILD_HARDENING_TESTS)
+  return()
+endif()
+
 set(hardening_tests persistence_test access_control_test load_test load_minute_test fault_test accelctl_test)
 foreach(test ${hardening_tests})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${test}.cpp)
