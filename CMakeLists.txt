@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 cmake_minimum_required(VERSION 3.25)
-project(acceld VERSION 0.1.0 DESCRIPTION "Calibrated tilt from an ADXL345 accelerometer" LANGUAGES CXX)
+project(acceld VERSION 0.1.0 DESCRIPTION "Calibrated tilt from an ADXL345 accelerometer" LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -17,8 +17,8 @@ set(ACCELD_SANITIZE "" CACHE STRING "Sanitizers to build with: 'address,undefine
 
 include(GNUInstallDirs)
 
-add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
-                    -Woverloaded-virtual -Wnull-dereference -Wformat=2)
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wcast-align -Wnull-dereference -Wformat=2
+                    "$<$<COMPILE_LANGUAGE:CXX>:-Wnon-virtual-dtor;-Wold-style-cast;-Woverloaded-virtual>")
 if(ACCELD_WERROR)
   add_compile_options(-Werror)
 endif()
@@ -37,7 +37,8 @@ find_package(CLI11 2 REQUIRED)
 find_package(Threads REQUIRED)
 
 # One library target per folder; the repository root is the include root ("driver/adxl345.h").
-foreach(component common driver sim calib protocol daemon mqtt cli)
+# libacceld (C) is the client library other programs link.
+foreach(component common driver sim calib protocol daemon mqtt cli libacceld)
   add_subdirectory(${component})
 endforeach()
 

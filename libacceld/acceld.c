@@ -1,0 +1,836 @@
+// SPDX-License-Identifier: MIT
+// libacceld: the connection, the requests and the stream (see include/acceld/acceld.h). One
+// non-blocking socket, one receive buffer split into lines in place, and a fixed queue for the samples
+// of a watch that arrive while a request waits for its answer.
+#define _GNU_SOURCE
+#include "acceld/acceld.h"
+
+#include <errno.h>
+#include <locale.h>
+#include <math.h>
+#include <poll.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "line_parser.h"
+
+#define ACCELD_EXPORT __attribute__((visibility("default")))
+
+_Static_assert(sizeof(struct acceld_sample) == 224, "struct acceld_sample is part of the ABI");
+
+enum {
+    kLineMax = 64 * 1024, // the longest line the daemon sends (STATUS) is a few KiB
+    kQueueCapacity = 256, // samples kept while a request waits: seconds of a 40 Hz stream
+    kOpenTimeoutMs = 10000,
+    kWatchTimeoutMs = 5000,
+    kCalibrationSilenceMs = 120000,
+    kCancelTimeoutMs = 10000,
+    kRetryMs = 100,
+};
+
+static const char kDefaultSocket[] = "/run/acceld/acceld.sock";
+
+struct acceld_client {
+    int fd;
+    char* path;
+    locale_t c_locale;
+    // Received bytes: [start, len) not yet taken; a line is cut in place at its newline.
+    char* in;
+    size_t start, len;
+    int discarding; // inside a line longer than the buffer, until its newline
+    int peer_closed; // the daemon closed its end (the buffer may still hold whole lines)
+    int broken; // this side gave up on the connection (a request timed out): reconnect before the next
+    int watching;
+    double watch_rate;
+    unsigned watch_flags;
+    int have_seq;
+    uint64_t last_seq; // the last sample acceld_next() delivered: it delivers only newer ones
+    struct acceld_sample* queue;
+    size_t queue_head, queue_len;
+    uint64_t queue_lost; // queued samples given up for newer ones, told in the next one's `dropped`
+    struct acceld_line line; // the line just parsed
+    char* reply; // the last reply handed out (status, request, calibration)
+    size_t reply_cap;
+    char release[32];
+    int proto_major, proto_minor;
+    char message[1024]; // the last ERROR's message
+    char progress_state[32], progress_instruction[512], progress_message[1024];
+};
+
+// ----- time -------------------------------------------------------------------------------------
+
+static int64_t now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+static int64_t deadline_after(int timeout_ms)
+{
+    return timeout_ms < 0 ? INT64_MAX : now_ms() + timeout_ms;
+}
+
+static int remaining_ms(int64_t deadline)
+{
+    if (deadline == INT64_MAX)
+        return -1;
+    const int64_t left = deadline - now_ms();
+    return left <= 0 ? 0 : left > 3600000 ? 3600000 : (int)left;
+}
+
+// ----- errors -----------------------------------------------------------------------------------
+
+ACCELD_EXPORT const char* acceld_strerror(int error)
+{
+    switch (error) {
+    case 0:
+        return "success";
+    case ACCELD_E_BAD_REQUEST:
+        return "the daemon refused the request as malformed or out of range (bad_request)";
+    case ACCELD_E_UNKNOWN_COMMAND:
+        return "the daemon does not know the command (unknown_command)";
+    case ACCELD_E_LINE_TOO_LONG:
+        return "the request was longer than the daemon accepts (line_too_long)";
+    case ACCELD_E_BUSY:
+        return "the daemon is busy: a calibration is running, or too many native watchers (busy)";
+    case ACCELD_E_TOO_MANY_CLIENTS:
+        return "the daemon serves as many clients as it may (too_many_clients)";
+    case ACCELD_E_PERMISSION:
+        return "only root and the members of the daemon's admin group may do this (permission)";
+    case ACCELD_E_UNAVAILABLE:
+        return "not available now: no sample yet, no sensor, or nothing to cancel (unavailable)";
+    case ACCELD_E_FAILED:
+        return "the daemon could not do it: the fit refused the data, or saving failed (failed)";
+    case ACCELD_E_DAEMON:
+        return "the daemon answered with an error this library does not know";
+    default:
+        break;
+    }
+    if (error < 0 && error > -4096) {
+        const char* text = strerrordesc_np(-error);
+        if (text)
+            return text;
+    }
+    return "unknown error";
+}
+
+ACCELD_EXPORT const char* acceld_error_message(const struct acceld_client* client)
+{
+    return client ? client->message : "";
+}
+
+// ----- the receive buffer -----------------------------------------------------------------------
+
+// The next whole line from the buffer: 1 (cut in place, NUL-terminated), 0 when none is complete, or
+// -EPROTO when a line longer than the buffer was dropped.
+static int take_line(struct acceld_client* c, char** line, size_t* n)
+{
+    for (;;) {
+        char* begin = c->in + c->start;
+        char* nl = memchr(begin, '\n', c->len - c->start);
+        if (c->discarding) {
+            if (!nl) {
+                c->start = c->len = 0;
+                return 0;
+            }
+            c->discarding = 0;
+            c->start = (size_t)(nl + 1 - c->in);
+            return -EPROTO;
+        }
+        if (!nl) {
+            if (c->start > 0) { // keep the partial line at the front, for the next read
+                memmove(c->in, begin, c->len - c->start);
+                c->len -= c->start;
+                c->start = 0;
+            }
+            if (c->len == kLineMax) {
+                c->discarding = 1;
+                continue;
+            }
+            return 0;
+        }
+        *nl = '\0';
+        *line = begin;
+        *n = (size_t)(nl - begin);
+        c->start = (size_t)(nl + 1 - c->in);
+        if (c->start == c->len)
+            c->start = c->len = 0;
+        return 1;
+    }
+}
+
+// Waits until the socket has data (or the deadline), and reads what it has. 0 when bytes were added or
+// the daemon closed its end; -ETIMEDOUT, -EINTR, -errno.
+static int fill(struct acceld_client* c, int64_t deadline)
+{
+    if (c->fd < 0)
+        return -ENOTCONN;
+    struct pollfd pfd = { .fd = c->fd, .events = POLLIN };
+    const int r = poll(&pfd, 1, remaining_ms(deadline));
+    if (r < 0)
+        return -errno;
+    if (r == 0)
+        return -ETIMEDOUT;
+    const ssize_t got = recv(c->fd, c->in + c->len, kLineMax - c->len, MSG_DONTWAIT);
+    if (got > 0) {
+        c->len += (size_t)got;
+        return 0;
+    }
+    if (got == 0) {
+        c->peer_closed = 1;
+        return 0;
+    }
+    if (errno == EAGAIN || errno == EWOULDBLOCK)
+        return 0;
+    if (errno == ECONNRESET || errno == EPIPE) {
+        c->peer_closed = 1;
+        return 0;
+    }
+    return -errno;
+}
+
+// The next line, parsed into c->line: 0, or -EPROTO (a line that is not a JSON object; skipped),
+// -ECONNRESET when the daemon closed the connection and no whole line is left, -ETIMEDOUT, -EINTR.
+static int next_line(struct acceld_client* c, int64_t deadline, char** text, size_t* n)
+{
+    for (;;) {
+        const int t = take_line(c, text, n);
+        if (t < 0)
+            return t;
+        if (t == 1)
+            return acceld_line_parse(&c->line, *text, *n, c->c_locale);
+        if (c->peer_closed)
+            return -ECONNRESET;
+        const int r = fill(c, deadline);
+        if (r < 0)
+            return r;
+    }
+}
+
+static int is_class(const struct acceld_client* c, const char* cls)
+{
+    return strcmp(c->line.cls, cls) == 0;
+}
+
+// An ERROR line's code as a return value, its message kept for acceld_error_message().
+static int daemon_error(struct acceld_client* c)
+{
+    acceld_line_string(c->line.message, c->message, sizeof c->message);
+    return acceld_line_error_code(c->line.code);
+}
+
+static int keep_reply(struct acceld_client* c, const char* text, size_t n, const char** out)
+{
+    if (n + 1 > c->reply_cap) {
+        char* bigger = realloc(c->reply, n + 1);
+        if (!bigger)
+            return -ENOMEM;
+        c->reply = bigger;
+        c->reply_cap = n + 1;
+    }
+    memcpy(c->reply, text, n);
+    c->reply[n] = '\0';
+    if (out)
+        *out = c->reply;
+    return (int)(n > INT32_MAX ? INT32_MAX : n);
+}
+
+// ----- the sample queue -------------------------------------------------------------------------
+
+// Keeps the SAMPLE just parsed for acceld_next(); the oldest gives way when the queue is full.
+static void queue_sample(struct acceld_client* c)
+{
+    struct acceld_sample s;
+    if (acceld_line_sample(&c->line, &s) != 0)
+        return;
+    if (c->queue_len == kQueueCapacity) {
+        c->queue_head = (c->queue_head + 1) % kQueueCapacity;
+        --c->queue_len;
+        ++c->queue_lost;
+    }
+    c->queue[(c->queue_head + c->queue_len) % kQueueCapacity] = s;
+    ++c->queue_len;
+}
+
+static void clear_stream(struct acceld_client* c)
+{
+    c->queue_head = c->queue_len = 0;
+    c->queue_lost = 0;
+    c->have_seq = 0;
+}
+
+// Hands out a sample of the stream unless acceld_next() already delivered it or a newer one.
+static int deliver(struct acceld_client* c, const struct acceld_sample* s, struct acceld_sample* out)
+{
+    if (c->have_seq && s->seq <= c->last_seq)
+        return 0;
+    *out = *s;
+    out->dropped += c->queue_lost;
+    c->queue_lost = 0;
+    c->have_seq = 1;
+    c->last_seq = s->seq;
+    return 1;
+}
+
+// ----- connecting -------------------------------------------------------------------------------
+
+static void disconnect(struct acceld_client* c)
+{
+    if (c->fd >= 0)
+        close(c->fd);
+    c->fd = -1;
+    c->start = c->len = 0;
+    c->discarding = 0;
+    c->peer_closed = 0;
+    c->broken = 0;
+}
+
+static int send_all(struct acceld_client* c, const char* data, size_t n, int64_t deadline)
+{
+    while (n > 0) {
+        const ssize_t sent = send(c->fd, data, n, MSG_NOSIGNAL | MSG_DONTWAIT);
+        if (sent > 0) {
+            data += sent;
+            n -= (size_t)sent;
+            continue;
+        }
+        if (sent < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+            struct pollfd pfd = { .fd = c->fd, .events = POLLOUT };
+            const int r = poll(&pfd, 1, remaining_ms(deadline));
+            if (r < 0)
+                return -errno;
+            if (r == 0)
+                return -ETIMEDOUT;
+            continue;
+        }
+        if (sent < 0 && errno == EINTR)
+            continue;
+        return sent < 0 ? -errno : -EIO;
+    }
+    return 0;
+}
+
+// One attempt: a socket, connect, and the greeting. 0, or -errno / an ACCELD_E_* code.
+static int connect_once(struct acceld_client* c, int64_t deadline)
+{
+    disconnect(c);
+    struct sockaddr_un addr;
+    memset(&addr, 0, sizeof addr);
+    addr.sun_family = AF_UNIX;
+    if (strlen(c->path) >= sizeof addr.sun_path)
+        return -ENAMETOOLONG;
+    memcpy(addr.sun_path, c->path, strlen(c->path));
+    c->fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    if (c->fd < 0)
+        return -errno;
+    if (connect(c->fd, (const struct sockaddr*)&addr, sizeof addr) != 0) {
+        int e = errno;
+        if (e == EAGAIN || e == EINPROGRESS) { // the listen backlog is full: wait for room
+            struct pollfd pfd = { .fd = c->fd, .events = POLLOUT };
+            const int r = poll(&pfd, 1, remaining_ms(deadline));
+            socklen_t len = sizeof e;
+            if (r == 0)
+                e = ETIMEDOUT;
+            else if (r < 0 || getsockopt(c->fd, SOL_SOCKET, SO_ERROR, &e, &len) != 0)
+                e = errno;
+        }
+        if (e != 0) {
+            disconnect(c);
+            return -e;
+        }
+    }
+    // The greeting: VERSION, or an ERROR (too_many_clients) before the daemon hangs up.
+    char* text;
+    size_t n;
+    int r;
+    do
+        r = next_line(c, deadline, &text, &n);
+    while (r == -EINTR);
+    if (r == 0 && is_class(c, "ERROR"))
+        r = daemon_error(c);
+    else if (r == 0 && !(is_class(c, "VERSION") && (c->line.ok & ACCELD_KEY_PROTO_MAJOR)))
+        r = -EPROTO;
+    else if (r == 0 && c->line.proto_major != 1)
+        r = -EPROTONOSUPPORT;
+    if (r != 0) {
+        disconnect(c);
+        return r == -ECONNRESET ? -ECONNREFUSED : r;
+    }
+    acceld_line_string(c->line.release, c->release, sizeof c->release);
+    c->proto_major = (int)c->line.proto_major;
+    c->proto_minor = (c->line.ok & ACCELD_KEY_PROTO_MINOR) ? (int)c->line.proto_minor : 0;
+    return 0;
+}
+
+ACCELD_EXPORT struct acceld_client* acceld_open(const char* path, int* error)
+{
+    int dummy;
+    int* err = error ? error : &dummy;
+    if (!path || !*path) {
+        path = secure_getenv("ACCELD_SOCKET");
+        if (!path || !*path)
+            path = kDefaultSocket;
+    }
+    struct acceld_client* c = calloc(1, sizeof *c);
+    if (!c) {
+        *err = -ENOMEM;
+        return NULL;
+    }
+    c->fd = -1;
+    c->path = strdup(path);
+    c->in = malloc(kLineMax + 1);
+    c->queue = calloc(kQueueCapacity, sizeof *c->queue);
+    c->c_locale = newlocale(LC_NUMERIC_MASK, "C", (locale_t)0);
+    if (!c->path || !c->in || !c->queue || c->c_locale == (locale_t)0) {
+        acceld_close(c);
+        *err = -ENOMEM;
+        return NULL;
+    }
+    const int r = connect_once(c, deadline_after(kOpenTimeoutMs));
+    if (r != 0) {
+        acceld_close(c);
+        *err = r;
+        return NULL;
+    }
+    *err = 0;
+    return c;
+}
+
+ACCELD_EXPORT void acceld_close(struct acceld_client* client)
+{
+    if (!client)
+        return;
+    disconnect(client);
+    if (client->c_locale != (locale_t)0)
+        freelocale(client->c_locale);
+    free(client->path);
+    free(client->in);
+    free(client->queue);
+    free(client->reply);
+    free(client);
+}
+
+ACCELD_EXPORT int acceld_fd(const struct acceld_client* client)
+{
+    return client ? client->fd : -1;
+}
+
+ACCELD_EXPORT const char* acceld_release(const struct acceld_client* client)
+{
+    return client ? client->release : "";
+}
+
+ACCELD_EXPORT void acceld_protocol_version(const struct acceld_client* client, int* major, int* minor)
+{
+    if (major)
+        *major = client ? client->proto_major : 0;
+    if (minor)
+        *minor = client ? client->proto_minor : 0;
+}
+
+// ----- requests ---------------------------------------------------------------------------------
+
+// Formats a request in the "C" locale (a decimal point, whatever the program's LC_NUMERIC).
+__attribute__((format(printf, 4, 5))) static int format_request(
+    struct acceld_client* c, char* buf, size_t cap, const char* fmt, ...)
+{
+    const locale_t previous = uselocale(c->c_locale);
+    va_list args;
+    va_start(args, fmt);
+    const int n = vsnprintf(buf, cap, fmt, args);
+    va_end(args);
+    uselocale(previous);
+    return n < 0 || (size_t)n >= cap ? -EINVAL : n;
+}
+
+static int send_watch(struct acceld_client* c, int64_t deadline);
+
+// Before a request: a connection the daemon closed while the handle was idle (its idle timeout, a
+// restart) or that this side gave up on is made again, once, without waiting; a watch is resumed. A
+// watching handle whose daemon went away is left for acceld_next() to report.
+static int ensure_connected(struct acceld_client* c)
+{
+    if (c->fd >= 0 && !c->broken && !c->peer_closed && !c->watching) {
+        // Whatever came since the last answer is not for the next request (an idle connection's
+        // ERROR before the daemon closed it); reading it also tells whether the daemon is still there.
+        struct pollfd pfd = { .fd = c->fd, .events = POLLIN };
+        while (!c->peer_closed && poll(&pfd, 1, 0) == 1) {
+            c->start = c->len = 0;
+            if (fill(c, now_ms()) < 0)
+                break;
+        }
+        c->start = c->len = 0;
+    }
+    if (c->fd >= 0 && !c->broken && !c->peer_closed)
+        return 0;
+    if (c->watching && c->peer_closed && !c->broken)
+        return -ECONNRESET;
+    const int r = connect_once(c, deadline_after(kOpenTimeoutMs));
+    if (r != 0)
+        return r;
+    // Whatever the old connection still held belongs to it.
+    clear_stream(c);
+    return c->watching ? send_watch(c, deadline_after(kWatchTimeoutMs)) : 0;
+}
+
+// Sends one request line and waits for its answer: an object of class `want` (NULL: the first that is
+// not a sample of the watch) or an ERROR, left parsed in c->line with its text in *text. Samples of the
+// watch that arrive meanwhile are queued. A request whose answer does not come in time leaves the
+// connection out of step: it is made again before the next request.
+static int transact(struct acceld_client* c, const char* request, size_t n, const char* want, int timeout_ms,
+    char** text, size_t* len)
+{
+    const int64_t deadline = deadline_after(timeout_ms);
+    int r;
+    for (int attempt = 0;; ++attempt) {
+        if ((r = ensure_connected(c)) != 0)
+            return r;
+        r = send_all(c, request, n, deadline);
+        if (r == 0)
+            r = send_all(c, "\n", 1, deadline);
+        if (r == -EPIPE || r == -ECONNRESET) {
+            c->peer_closed = 1;
+            if (!c->watching && attempt == 0)
+                continue; // closed between the check and the request: once more, on a new connection
+            return -ECONNRESET;
+        }
+        if (r != 0) {
+            c->broken = 1;
+            return r;
+        }
+        break;
+    }
+    for (;;) {
+        r = next_line(c, deadline, text, len);
+        if (r == -EPROTO)
+            continue; // not an object: not an answer either
+        if (r != 0) {
+            if (r != -ECONNRESET)
+                c->broken = 1;
+            return r;
+        }
+        const int sample = is_class(c, "SAMPLE");
+        if (sample && c->watching)
+            queue_sample(c);
+        if (is_class(c, "ERROR"))
+            return daemon_error(c);
+        if (want ? is_class(c, want) : !(sample && c->watching))
+            return 0;
+    }
+}
+
+static int send_watch(struct acceld_client* c, int64_t deadline)
+{
+    char request[128];
+    const int n = format_request(c, request, sizeof request, "{\"cmd\":\"watch\",\"rate_hz\":%.17g%s}",
+        c->watch_rate, (c->watch_flags & ACCELD_WATCH_RAW) ? ",\"raw\":true" : "");
+    if (n < 0)
+        return n;
+    char* text;
+    size_t len;
+    return transact(c, request, (size_t)n, "WATCH", remaining_ms(deadline), &text, &len);
+}
+
+ACCELD_EXPORT int acceld_watch(struct acceld_client* client, double rate_hz, unsigned flags)
+{
+    if (!client || !isfinite(rate_hz) || (flags & ~ACCELD_WATCH_RAW))
+        return -EINVAL;
+    const int was_watching = client->watching;
+    const double old_rate = client->watch_rate;
+    const unsigned old_flags = client->watch_flags;
+    client->watching = 1;
+    client->watch_rate = rate_hz;
+    client->watch_flags = flags;
+    const int r = send_watch(client, deadline_after(kWatchTimeoutMs));
+    if (r != 0 && r != -ECONNRESET && r != -ETIMEDOUT) { // refused: the previous watch goes on
+        client->watching = was_watching;
+        client->watch_rate = old_rate;
+        client->watch_flags = old_flags;
+    }
+    return r;
+}
+
+ACCELD_EXPORT int acceld_unwatch(struct acceld_client* client)
+{
+    if (!client)
+        return -EINVAL;
+    const int was_watching = client->watching;
+    client->watching = 0;
+    clear_stream(client);
+    if (!was_watching && (client->fd < 0 || client->peer_closed))
+        return 0;
+    static const char request[] = "{\"cmd\":\"unwatch\"}";
+    char* text;
+    size_t len;
+    const int r = transact(client, request, sizeof request - 1, "WATCH", kWatchTimeoutMs, &text, &len);
+    clear_stream(client);
+    return r;
+}
+
+ACCELD_EXPORT int acceld_read(struct acceld_client* client, struct acceld_sample* sample, int timeout_ms)
+{
+    if (!client || !sample)
+        return -EINVAL;
+    static const char request[] = "{\"cmd\":\"read\"}";
+    char* text;
+    size_t len;
+    int r = transact(client, request, sizeof request - 1, "SAMPLE", timeout_ms, &text, &len);
+    if (r == 0 && (r = acceld_line_sample(&client->line, sample)) == 0)
+        sample->dropped = 0; // a stream's count, not the answer's
+    return r;
+}
+
+ACCELD_EXPORT int acceld_request(
+    struct acceld_client* client, const char* request_json, const char** reply, int timeout_ms)
+{
+    if (!client || !request_json || strchr(request_json, '\n'))
+        return -EINVAL;
+    char* text;
+    size_t len;
+    const int r = transact(client, request_json, strlen(request_json), NULL, timeout_ms, &text, &len);
+    return r != 0 ? r : keep_reply(client, text, len, reply);
+}
+
+ACCELD_EXPORT int acceld_status(struct acceld_client* client, const char** json, int timeout_ms)
+{
+    if (!client)
+        return -EINVAL;
+    static const char request[] = "{\"cmd\":\"status\"}";
+    char* text;
+    size_t len;
+    const int r = transact(client, request, sizeof request - 1, "STATUS", timeout_ms, &text, &len);
+    return r != 0 ? r : keep_reply(client, text, len, json);
+}
+
+// ----- the stream -------------------------------------------------------------------------------
+
+ACCELD_EXPORT int acceld_next(struct acceld_client* client, struct acceld_sample* sample, int timeout_ms)
+{
+    if (!client || !sample)
+        return -EINVAL;
+    struct acceld_client* c = client;
+    if (!c->watching)
+        return -EINVAL;
+    if (c->broken) {
+        const int r = ensure_connected(c);
+        if (r != 0)
+            return r;
+    }
+    while (c->queue_len > 0) {
+        const struct acceld_sample* s = &c->queue[c->queue_head];
+        c->queue_head = (c->queue_head + 1) % kQueueCapacity;
+        --c->queue_len;
+        if (deliver(c, s, sample))
+            return 0;
+    }
+    const int64_t deadline = deadline_after(timeout_ms);
+    for (;;) {
+        char* text;
+        size_t n;
+        int r = next_line(c, deadline, &text, &n);
+        if (r == -ETIMEDOUT && timeout_ms == 0)
+            return -EAGAIN;
+        if (r != 0)
+            return r;
+        if (is_class(c, "SAMPLE")) {
+            struct acceld_sample s;
+            if ((r = acceld_line_sample(&c->line, &s)) != 0)
+                return r;
+            if (deliver(c, &s, sample))
+                return 0;
+        } else if (is_class(c, "ERROR")) {
+            return daemon_error(c);
+        }
+        // Other classes (a late WATCH answer, objects this library does not know) are passed over.
+    }
+}
+
+ACCELD_EXPORT int acceld_reconnect(struct acceld_client* client, int timeout_ms)
+{
+    if (!client)
+        return -EINVAL;
+    const int64_t deadline = deadline_after(timeout_ms);
+    for (;;) {
+        int r = connect_once(client, deadline);
+        if (r == 0) {
+            clear_stream(client);
+            if (!client->watching)
+                return 0;
+            r = send_watch(client, deadline_after(kWatchTimeoutMs));
+            if (r != -ECONNRESET)
+                return r;
+        }
+        if (r != -ENOENT && r != -ECONNREFUSED && r != -ECONNRESET && r != -EAGAIN)
+            return r;
+        if (remaining_ms(deadline) == 0)
+            return r;
+        const int wait = remaining_ms(deadline);
+        poll(NULL, 0, wait < 0 || wait > kRetryMs ? kRetryMs : wait);
+    }
+}
+
+// ----- calibration ------------------------------------------------------------------------------
+
+// Appends `s` as a JSON string (quoted and escaped) to buf at *w; -EINVAL when it does not fit.
+static int append_json_string(char* buf, size_t cap, size_t* w, const char* s)
+{
+    if (*w + 1 >= cap)
+        return -EINVAL;
+    buf[(*w)++] = '"';
+    for (const unsigned char* p = (const unsigned char*)s; *p; ++p) {
+        char esc[8];
+        size_t n = 0;
+        if (*p == '"' || *p == '\\') {
+            esc[n++] = '\\';
+            esc[n++] = (char)*p;
+        } else if (*p < 0x20) {
+            n = (size_t)snprintf(esc, sizeof esc, "\\u%04x", *p);
+        } else {
+            esc[n++] = (char)*p;
+        }
+        if (*w + n + 1 >= cap)
+            return -EINVAL;
+        memcpy(buf + *w, esc, n);
+        *w += n;
+    }
+    buf[(*w)++] = '"';
+    return 0;
+}
+
+static int calibrate_request(
+    struct acceld_client* c, const struct acceld_calibrate_options* o, char* buf, size_t cap)
+{
+    int n = format_request(c, buf, cap, "{\"cmd\":\"calibrate\"");
+    if (n < 0)
+        return n;
+    size_t w = (size_t)n;
+    if (o) {
+        // A caller built against a later header may set fields this library does not know: refuse
+        // those rather than ignore them.
+        const size_t known = sizeof *o;
+        if (o->size < offsetof(struct acceld_calibrate_options, dry_run) + sizeof o->dry_run)
+            return -EINVAL;
+        if (o->size > known) {
+            const unsigned char* extra = (const unsigned char*)o + known;
+            for (size_t i = 0; i < o->size - known; ++i)
+                if (extra[i])
+                    return -E2BIG;
+        }
+        if (o->method && *o->method) {
+            if ((n = format_request(c, buf + w, cap - w, ",\"method\":")) < 0)
+                return n;
+            w += (size_t)n;
+            if ((n = append_json_string(buf, cap, &w, o->method)) < 0)
+                return n;
+        }
+        if (!isfinite(o->duration_s) || o->duration_s < 0)
+            return -EINVAL;
+        if ((n = format_request(c, buf + w, cap - w, "%s%s", o->free_mode ? ",\"free\":true" : "",
+                 o->dry_run ? ",\"dry_run\":true" : ""))
+            < 0)
+            return n;
+        w += (size_t)n;
+        if (o->poses && (n = format_request(c, buf + w, cap - w, ",\"poses\":%u", o->poses)) < 0)
+            return n;
+        w += o->poses ? (size_t)n : 0;
+        if (o->duration_s > 0
+            && (n = format_request(c, buf + w, cap - w, ",\"duration\":%.17g", o->duration_s)) < 0)
+            return n;
+        w += o->duration_s > 0 ? (size_t)n : 0;
+    }
+    if (w + 2 > cap)
+        return -EINVAL;
+    buf[w++] = '}';
+    buf[w] = '\0';
+    return (int)w;
+}
+
+// Sends calibrate_cancel once; the daemon confirms with a PROGRESS "cancelled".
+static int cancel_calibration(struct acceld_client* c, int* cancel_sent)
+{
+    static const char cancel[] = "{\"cmd\":\"calibrate_cancel\"}\n";
+    if (*cancel_sent)
+        return 0;
+    *cancel_sent = 1;
+    const int r = send_all(c, cancel, sizeof cancel - 1, deadline_after(kCancelTimeoutMs));
+    if (r != 0)
+        c->broken = 1;
+    return r;
+}
+
+ACCELD_EXPORT int acceld_calibrate(struct acceld_client* client,
+    const struct acceld_calibrate_options* options, acceld_progress_fn progress, void* user,
+    const char** calibration_json)
+{
+    if (!client)
+        return -EINVAL;
+    struct acceld_client* c = client;
+    char request[512];
+    const int n = calibrate_request(c, options, request, sizeof request);
+    if (n < 0)
+        return n;
+    char* text;
+    size_t len;
+    // The first answer: a PROGRESS (the session started) or an ERROR (busy, permission, bad_request).
+    int r = transact(c, request, (size_t)n, "PROGRESS", kCalibrationSilenceMs, &text, &len);
+    if (r != 0)
+        return r;
+    int cancel_sent = 0;
+    int have_progress = 0;
+    struct acceld_progress p = { 0 };
+    int64_t deadline = deadline_after(kCalibrationSilenceMs);
+    for (;;) {
+        if (r == -EINTR) {
+            // A signal: the callback is asked again with the last PROGRESS, so that one that checks a
+            // flag set by a signal handler can cancel at once.
+            if (progress && have_progress && progress(&p, user) != 0
+                && (r = cancel_calibration(c, &cancel_sent)) != 0)
+                return r;
+        } else if (r != 0) {
+            if (r != -ECONNRESET)
+                c->broken = 1; // the session may still run on the daemon; this connection is out of step
+            return r;
+        } else if (is_class(c, "CALIBRATION")) {
+            return keep_reply(c, text, len, calibration_json) < 0 ? -ENOMEM : 0;
+        } else if (is_class(c, "ERROR")) {
+            r = daemon_error(c);
+            if (!(cancel_sent && r == ACCELD_E_UNAVAILABLE))
+                return r;
+            // The cancel came after the session's end: its CALIBRATION is on its way.
+        } else if (is_class(c, "PROGRESS")) {
+            acceld_line_string(c->line.state, c->progress_state, sizeof c->progress_state);
+            if (strcmp(c->progress_state, "cancelled") == 0)
+                return -ECANCELED;
+            acceld_line_string(c->line.instruction, c->progress_instruction, sizeof c->progress_instruction);
+            acceld_line_string(c->line.message, c->progress_message, sizeof c->progress_message);
+            const struct acceld_line* l = &c->line;
+            p.state = c->progress_state;
+            p.instruction = c->progress_instruction;
+            p.message = c->progress_message;
+            p.pose = (l->ok & ACCELD_KEY_POSE) && l->pose > 0 && l->pose < 1000 ? (int)l->pose : 0;
+            p.poses = (l->ok & ACCELD_KEY_POSES) && l->poses > 0 && l->poses < 1000 ? (int)l->poses : 0;
+            p.fraction = (l->ok & ACCELD_KEY_FRACTION) ? l->fraction : 0;
+            p.json = text;
+            have_progress = 1;
+            if (progress && progress(&p, user) != 0 && (r = cancel_calibration(c, &cancel_sent)) != 0)
+                return r;
+            p.json = ""; // the line's text is gone once the next is read
+        } else if (is_class(c, "SAMPLE") && c->watching) {
+            queue_sample(c);
+        }
+        if (!cancel_sent)
+            deadline = deadline_after(kCalibrationSilenceMs); // the daemon is still talking
+        else if (deadline > now_ms() + kCancelTimeoutMs)
+            deadline = deadline_after(kCancelTimeoutMs);
+        do
+            r = next_line(c, deadline, &text, &len);
+        while (r == -EPROTO);
+    }
+}
