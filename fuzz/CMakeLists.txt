@@ -2,11 +2,12 @@
 # libFuzzer harnesses for acceld's parsers of untrusted text: a standalone project built with clang
 #   cmake -S fuzz -B build-fuzz -DCMAKE_CXX_COMPILER=clang++
 # It compiles the parsers' own sources with coverage and ASan/UBSan; tools/fuzz.sh builds and runs it.
+#   (the C of libacceld too: -DCMAKE_C_COMPILER=clang)
 cmake_minimum_required(VERSION 3.25)
-project(acceld_fuzz LANGUAGES CXX)
+project(acceld_fuzz LANGUAGES C CXX)
 
-if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-  message(FATAL_ERROR "libFuzzer needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT CMAKE_C_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "libFuzzer needs clang: configure with -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++")
 endif()
 
 set(CMAKE_CXX_STANDARD 20)
@@ -45,6 +46,11 @@ target_compile_definitions(fuzz_daemon_parsers PUBLIC ACCELD_VERSION="fuzz")
 target_link_libraries(fuzz_daemon_parsers PUBLIC fuzz_calib_parsers fuzz_common Eigen3::Eigen
                       nlohmann_json::nlohmann_json)
 
+# libacceld's reader of the daemon's lines, the C the library compiles.
+add_library(fuzz_client_parser STATIC ${ACCELD_ROOT}/libacceld/line_parser.c)
+target_include_directories(fuzz_client_parser PUBLIC ${ACCELD_ROOT} ${ACCELD_ROOT}/libacceld/include)
+set_target_properties(fuzz_client_parser PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
+
 function(acceld_fuzzer name library)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE ${library})
@@ -56,3 +62,5 @@ acceld_fuzzer(fuzz_config fuzz_daemon_parsers)
 acceld_fuzzer(fuzz_mount_matrix fuzz_daemon_parsers)
 acceld_fuzzer(fuzz_coefficients fuzz_calib_parsers)
 acceld_fuzzer(fuzz_recording fuzz_calib_parsers)
+acceld_fuzzer(fuzz_client_line fuzz_client_parser)
+target_link_libraries(fuzz_client_line PRIVATE nlohmann_json::nlohmann_json)

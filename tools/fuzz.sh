@@ -5,10 +5,10 @@
 # leak, a timeout or runs out of memory; prints one line per fuzzer with its executions and coverage.
 #
 #   tools/fuzz.sh [SECONDS] [TARGET...]     SECONDS defaults to 60; TARGETs: request config mount_matrix
-#                                           coefficients recording (default: all)
+#                                           coefficients recording client_line (default: all)
 # Environment: FUZZ_BUILD_DIR (default build-fuzz), FUZZ_LOG_DIR (default $FUZZ_BUILD_DIR/logs),
 #              FUZZ_NO_BUILD=1 to reuse an existing build, FUZZ_BUILD_ONLY=1 to build and not run,
-#              CXX (default clang++-14, then clang++),
+#              CXX (default clang++-14, then clang++), CC (default clang-14, then clang),
 #              FUZZ_JOBS fuzzers at once (default: the number of cores),
 #              FUZZ_KEEP_GOING=1 for long runs: fork mode, a finding is saved and the run goes on (the exit
 #              status still reports it).
@@ -18,7 +18,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-60}
 shift || true
 targets=("$@")
-[[ ${#targets[@]} -gt 0 ]] || targets=(request config mount_matrix coefficients recording)
+[[ ${#targets[@]} -gt 0 ]] || targets=(request config mount_matrix coefficients recording client_line)
 if ! [[ $seconds =~ ^[0-9]+$ ]] || [[ $seconds -eq 0 ]]; then
     echo "usage: $0 [SECONDS] [TARGET...]" >&2
     exit 64
@@ -28,9 +28,10 @@ build=${FUZZ_BUILD_DIR:-$root/build-fuzz}
 logs=${FUZZ_LOG_DIR:-$build/logs}
 
 # Longest input each fuzzer tries: about the size a real input of that kind has, with room to spare.
-declare -A max_len=([request]=4096 [config]=4096 [mount_matrix]=256 [coefficients]=4096 [recording]=4096)
+declare -A max_len=([request]=4096 [config]=4096 [mount_matrix]=256 [coefficients]=4096 [recording]=4096
+    [client_line]=4096)
 declare -A dict=([request]=json [config]=toml [mount_matrix]=mount_matrix [coefficients]=json
-    [recording]=recording)
+    [recording]=recording [client_line]=daemon_lines)
 for t in "${targets[@]}"; do
     if [[ -z ${max_len[$t]:-} ]]; then
         echo "$0: unknown target '$t' (known: ${!max_len[*]})" >&2
@@ -40,11 +41,12 @@ done
 
 if [[ ${FUZZ_NO_BUILD:-0} != 1 ]]; then
     cxx=${CXX:-$(command -v clang++-14 || command -v clang++ || true)}
-    if [[ -z $cxx ]]; then
+    cc=${CC:-$(command -v clang-14 || command -v clang || true)}
+    if [[ -z $cxx || -z $cc ]]; then
         echo "$0: clang++ not found (apt-get install clang-14 libclang-rt-14-dev)" >&2
         exit 69
     fi
-    cmake -S "$root/fuzz" -B "$build" -DCMAKE_CXX_COMPILER="$cxx" >/dev/null
+    cmake -S "$root/fuzz" -B "$build" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_C_COMPILER="$cc" >/dev/null
     cmake --build "$build" -j"$(nproc)" --target "${targets[@]/#/fuzz_}" >/dev/null
 fi
 [[ ${FUZZ_BUILD_ONLY:-0} != 1 ]] || exit 0
