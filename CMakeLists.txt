@@ -37,8 +37,8 @@ find_package(CLI11 2 REQUIRED)
 find_package(Threads REQUIRED)
 
 # One library target per folder; the repository root is the include root ("driver/adxl345.h").
-# libacceld (C) is the client library other programs link.
-foreach(component common driver sim calib protocol daemon mqtt cli libacceld)
+# libacceld (C) and python (the acceld package) are the client libraries other programs use.
+foreach(component common driver sim calib protocol daemon mqtt cli libacceld python)
   add_subdirectory(${component})
 endforeach()
 

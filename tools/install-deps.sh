@@ -6,7 +6,7 @@ packages=(build-essential cmake pkg-config git scdoc man-db
           libgpiod-dev libeigen3-dev libsystemd-dev nlohmann-json3-dev libtomlplusplus-dev libcli11-dev
           libgtest-dev libgmock-dev libbenchmark-dev
           libmosquitto-dev mosquitto
-          systemd socat python3 "$@")
+          systemd socat python3 python3-pytest python3-pip "$@")
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" || missing+=("$p")

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
-# The client library: libacceld's line reader on its own, and libacceld against the real daemon (the
-# hardening tests' harness starts acceld --simulate).
+# The client libraries: libacceld's line reader on its own, libacceld against the real daemon (the
+# hardening tests' harness starts acceld --simulate), and the Python package's pytest suite.
 if(NOT TARGET libacceld OR NOT TARGET hardening_harness)
   return()
 endif()
@@ -19,3 +19,28 @@ gtest_discover_tests(libacceld_line_parser_tests DISCOVERY_TIMEOUT 30)
 add_executable(libacceld_tests libacceld_test.cpp)
 target_link_libraries(libacceld_tests PRIVATE libacceld hardening_harness GTest::gtest_main)
 gtest_discover_tests(libacceld_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS client)
+
+if(CMAKE_CROSSCOMPILING) # the rest builds and runs host programs against the target's
+  return()
+endif()
+
+# The Python package's suite, with Debian's python3-pytest (tools/install-deps.sh installs it), one CTest
+# entry per module so that they run side by side. Debian's interpreter first: that is where
+# python3-pytest is.
+find_program(ACCELD_PYTEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT ACCELD_PYTEST_PYTHON)
+  find_program(ACCELD_PYTEST_PYTHON NAMES python3 REQUIRED)
+endif()
+execute_process(COMMAND ${ACCELD_PYTEST_PYTHON} -c "import pytest" RESULT_VARIABLE no_pytest OUTPUT_QUIET ERROR_QUIET)
+if(no_pytest)
+  message(FATAL_ERROR "${ACCELD_PYTEST_PYTHON} has no pytest: apt-get install python3-pytest (tools/install-deps.sh)")
+endif()
+file(GLOB python_tests CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/tests/test_*.py)
+foreach(test_file ${python_tests})
+  get_filename_component(module ${test_file} NAME_WE)
+  add_test(NAME python.${module}
+           COMMAND ${ACCELD_PYTEST_PYTHON} -m pytest -q -p no:cacheprovider ${test_file}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/python)
+  set_tests_properties(python.${module} PROPERTIES TIMEOUT 300 LABELS client
+                       ENVIRONMENT "ACCELD_BINARY=$<TARGET_FILE:acceld>;ACCELD_VERSION=${PROJECT_VERSION};PYTHONDONTWRITEBYTECODE=1")
+endforeach()

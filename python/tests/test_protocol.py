@@ -1,0 +1,95 @@
+# SPDX-License-Identifier: MIT
+# The package's reading of the daemon's objects, without a daemon: what a SAMPLE must be, what else is
+# refused, and the requests it writes.
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import acceld
+from acceld import _protocol as proto
+
+SAMPLE = {"class": "SAMPLE", "seq": 1234, "time": 1797215143.810303, "mono": 2955.925672,
+          "raw": [21.40, -34.60, 260.60], "g": [0.00121, -0.00214, 1.00002], "ms2": [0.0119, -0.0210, 9.8067],
+          "pitch": -0.069, "roll": -0.123, "calibrated": True, "health": "ok", "averaged": 5}
+
+
+def test_a_sample_reads_as_the_protocol_has_it():
+    s = acceld.Sample.from_object(SAMPLE)
+    assert (s.seq, s.pitch, s.roll, s.calibrated, s.health, s.averaged) == (1234, -0.069, -0.123, True, "ok", 5)
+    assert s.g == (0.00121, -0.00214, 1.00002) and s.raw == (21.40, -34.60, 260.60)
+    assert (s.saturated, s.gap, s.dropped) == (False, False, 0)
+
+
+def test_members_this_version_does_not_know_are_kept_in_extra():
+    s = acceld.Sample.from_object({**SAMPLE, "inclination": 0.14, "reference": {"applied": True}})
+    assert s.extra == {"inclination": 0.14, "reference": {"applied": True}}
+
+
+@pytest.mark.parametrize("change", [
+    {"seq": -1}, {"seq": 1.5}, {"seq": True}, {"seq": "1"}, {"g": [0, 0]}, {"g": [0, "0", 1]},
+    {"g": None}, {"pitch": "0"}, {"calibrated": 1}, {"raw": None}, {"averaged": -5}, {"health": 1},
+    {"gap": "yes"}, {"dropped": -1}, {"class": "sample"},
+])
+def test_a_malformed_sample_is_a_protocol_error(change):
+    with pytest.raises(acceld.ProtocolError):
+        acceld.Sample.from_object({**SAMPLE, **change})
+
+
+def test_a_missing_member_is_a_protocol_error():
+    for key in ("seq", "time", "mono", "g", "pitch", "roll", "calibrated"):
+        with pytest.raises(acceld.ProtocolError):
+            acceld.Sample.from_object({k: v for k, v in SAMPLE.items() if k != key})
+
+
+@pytest.mark.parametrize("line", [b"", b"[]", b'"x"', b"{", b'{"a":NaN}', b'{"a":Infinity}', b"\xff", b"[" * 100000])
+def test_lines_that_are_not_json_objects_are_refused(line):
+    with pytest.raises(acceld.ProtocolError):
+        proto.parse_line(line)
+
+
+def test_a_session_cuts_lines_and_goes_on_past_a_bad_one():
+    session = proto.Session()
+    session.feed(b'{"class":"VERSION"}\nnot json\n{"class":"STA')
+    assert session.take() == {"class": "VERSION"}
+    with pytest.raises(acceld.ProtocolError):
+        session.take()
+    assert session.take() is None
+    session.feed(b'TUS"}\n')
+    assert session.take() == {"class": "STATUS"}
+
+
+def test_a_line_longer_than_any_the_daemon_sends_is_refused():
+    session = proto.Session()
+    with pytest.raises(acceld.ProtocolError):
+        session.feed(b"x" * (proto.MAX_LINE + 1))
+
+
+def test_errors_map_to_their_classes_and_keep_unknown_codes():
+    assert isinstance(acceld.errors.error_from({"code": "busy", "message": "m"}), acceld.Busy)
+    e = acceld.errors.error_from({"code": "permission", "message": "m"})
+    assert isinstance(e, acceld.PermissionDenied) and isinstance(e, PermissionError)
+    e = acceld.errors.error_from({"code": "teapot", "message": "short and stout"})
+    assert type(e) is acceld.DaemonError and e.code == "teapot" and e.message == "short and stout"
+
+
+def test_requests_are_one_json_line():
+    assert json.loads(proto.watch_line(10, False)) == {"cmd": "watch", "rate_hz": 10}
+    assert json.loads(proto.watch_line(0.5, True)) == {"cmd": "watch", "rate_hz": 0.5, "raw": True}
+    assert json.loads(proto.calibrate_line("auto", 6, False, None, True)) == {
+        "cmd": "calibrate", "method": "auto", "poses": 6, "dry_run": True}
+    for bad in (float("nan"), float("inf"), True, "10"):
+        with pytest.raises(ValueError):
+            proto.watch_line(bad, False)
+
+
+def test_a_stream_never_delivers_a_sample_twice():
+    session = proto.Session()
+    session.watch = proto.watch_line(0, False)
+    assert session.stream({**SAMPLE, "seq": 5}).seq == 5
+    assert session.stream({**SAMPLE, "seq": 5}) is None  # a read's answer, already streamed
+    assert session.stream({**SAMPLE, "seq": 6}).seq == 6
+    assert session.stream({"class": "WATCH", "enable": True}) is None
+    with pytest.raises(acceld.Unavailable):
+        session.stream({"class": "ERROR", "code": "unavailable", "message": "idle"})
