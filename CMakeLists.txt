@@ -38,7 +38,7 @@ find_package(Threads REQUIRED)
 
 # One library target per folder; the repository root is the include root ("driver/adxl345.h").
 # libacceld (C) and python (the acceld package) are the client libraries other programs use.
-foreach(component common driver sim calib protocol daemon mqtt cli libacceld python)
+foreach(component common driver sim calib protocol daemon mqtt cli libacceld python examples)
   add_subdirectory(${component})
 endforeach()
 

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 # The client libraries: libacceld's line reader on its own, libacceld against the real daemon (the
-# hardening tests' harness starts acceld --simulate), and the Python package's pytest suite.
+# hardening tests' harness starts acceld --simulate), the examples, and the Python package's pytest suite.
 if(NOT TARGET libacceld OR NOT TARGET hardening_harness)
   return()
 endif()
@@ -44,3 +44,10 @@ foreach(test_file ${python_tests})
   set_tests_properties(python.${module} PROPERTIES TIMEOUT 300 LABELS client
                        ENVIRONMENT "ACCELD_BINARY=$<TARGET_FILE:acceld>;ACCELD_VERSION=${PROJECT_VERSION};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+
+# The examples as users build and run them: tilt.c with pkg-config against a staged installation of
+# libacceld0 and libacceld-dev, tilt and level against the daemon.
+add_test(NAME examples.c_with_pkg_config
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/examples_test.sh ${PROJECT_BINARY_DIR} $<TARGET_FILE:acceld>
+                 $<TARGET_FILE:example_tilt> $<TARGET_FILE:example_level> "${ACCELD_SANITIZE}")
+set_tests_properties(examples.c_with_pkg_config PROPERTIES TIMEOUT 120 LABELS client)
