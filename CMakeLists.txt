@@ -16,6 +16,9 @@ option(ACCELD_BUILD_BENCHMARKS "Build the benchmarks" ON)
 set(ACCELD_SANITIZE "" CACHE STRING "Sanitizers to build with: 'address,undefined' or 'thread'")
 
 include(GNUInstallDirs)
+# Install rules without a component belong to the acceld package; the client libraries name theirs
+# (libacceld0, libacceld-dev, python3-acceld: cmake/packaging.cmake).
+set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME acceld)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wcast-align -Wnull-dereference -Wformat=2
                     "$<$<COMPILE_LANGUAGE:CXX>:-Wnon-virtual-dtor;-Wold-style-cast;-Woverloaded-virtual>")

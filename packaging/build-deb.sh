@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# Builds acceld_VERSION_ARCH.deb from a checkout: configures BUILD_DIR (default build-pkg) for /usr
-# without tests or benchmarks, builds (programs and manual pages), runs CPack, and prints the
-# package's path on the last line. Extra arguments go to CMake (cross builds pass their toolchain
+# Builds the Debian packages from a checkout: acceld_VERSION_ARCH.deb and, beside it, the client
+# libraries' libacceld0_VERSION_ARCH.deb, libacceld-dev_VERSION_ARCH.deb and python3-acceld_VERSION_all.deb.
+# Configures BUILD_DIR (default build-pkg) for /usr without tests or benchmarks, builds (programs,
+# library and manual pages), runs CPack, and prints the acceld package's path on the last line (the
+# others are in the same directory). Extra arguments go to CMake (cross builds pass their toolchain
 # file this way; -DACCELD_PACKAGE_CONTACT="NAME <ADDRESS>" sets the Maintainer field).
-# lintian (Debian 12's) finds no error and no warning in the result; CI checks that.
+# lintian (Debian 12's) finds no error and no warning in any of them; CI checks that.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$repo/build-pkg}

@@ -2,8 +2,9 @@
 # SPDX-License-Identifier: MIT
 # Cross-builds acceld for arm64 with Debian's crossbuild-essential-arm64 and the :arm64 development
 # packages, runs the tests but the hardening suite under qemu-user (CMAKE_CROSSCOMPILING_EMULATOR) and builds
-# acceld_VERSION_arm64.deb, the package for a Raspberry Pi with a 64-bit OS, without building on the board.
-# BUILD_DIR defaults to build-arm64; the package's path is the last line.
+# acceld_VERSION_arm64.deb, the package for a Raspberry Pi with a 64-bit OS, without building on the board,
+# with the client libraries' packages beside it (libacceld0, libacceld-dev, python3-acceld).
+# BUILD_DIR defaults to build-arm64; the acceld package's path is the last line.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$repo/build-arm64}
@@ -40,12 +41,16 @@ cmake -S "$repo" -B "$build" -DCMAKE_TOOLCHAIN_FILE="$repo/cmake/toolchain-arm64
   -DACCELD_BUILD_BENCHMARKS=OFF "$@" >&2
 cmake --build "$build" -j"$(nproc)" >&2
 # The hardening suite is left out: under qemu-user the daemon's RSS is the emulator's, and qemu does
-# not pass SO_PEERGROUPS through, which the admin-group checks rely on. It runs natively in CI.
-ctest --test-dir "$build" --output-on-failure -j"$(nproc)" -LE hardening >&2
+# not pass SO_PEERGROUPS through, which the admin-group checks rely on. So are the client libraries'
+# end-to-end tests (label client: a daemon each, emulated, minutes of it); their line reader's unit
+# tests run here. Both run natively in CI.
+ctest --test-dir "$build" --output-on-failure -j"$(nproc)" -LE '^(hardening|client)$' >&2
 
 # dpkg-shlibdeps reads the arm64 binaries with the cross objdump and looks the libraries up in
 # the :arm64 packages.
 (cd "$build" && DEB_HOST_ARCH=arm64 cpack -G DEB >&2)
 deb=$(ls -t "$build"/acceld_*_arm64.deb | head -n1)
-dpkg-deb -f "$deb" Architecture Depends >&2
+for package in "$deb" "$(dirname "$deb")"/libacceld0_*_arm64.deb; do
+  dpkg-deb -f "$package" Package Architecture Depends >&2
+done
 echo "$deb"

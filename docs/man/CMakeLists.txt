@@ -48,7 +48,12 @@ foreach(source ${sources})
                      VERBATIM)
   list(APPEND pages ${out})
   list(APPEND compressed ${out}.gz)
-  install(FILES ${out}.gz DESTINATION ${CMAKE_INSTALL_MANDIR}/man${section})
+  # Section 3 documents libacceld's C API: it goes with the header, in libacceld-dev.
+  if(section STREQUAL "3")
+    install(FILES ${out}.gz DESTINATION ${CMAKE_INSTALL_MANDIR}/man${section} COMPONENT libacceld-dev)
+  else()
+    install(FILES ${out}.gz DESTINATION ${CMAKE_INSTALL_MANDIR}/man${section})
+  endif()
 endforeach()
 add_custom_target(man_pages ALL DEPENDS ${pages} ${compressed})
 

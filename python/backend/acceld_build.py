@@ -163,12 +163,12 @@ def build_sdist(sdist_directory: str, config_settings: dict[str, Any] | None = N
 
 
 def install(target: Path) -> None:
-    """The package and its .dist-info (without RECORD: dpkg, not pip, owns an installed package) under
-    `target`."""
+    """The package and its .dist-info under `target`: METADATA and WHEEL, without RECORD (dpkg, not
+    pip, owns an installed package) or top_level.txt (an egg-era file nothing reads)."""
     project = _project()
     entries = [(name, path.read_bytes()) for name, path in _package_files(project)]
     for arcname, data in entries + _dist_info(project, entries):
-        if arcname.endswith("/RECORD"):
+        if arcname.endswith(("/RECORD", "/top_level.txt")):
             continue
         out = target / arcname
         out.parent.mkdir(parents=True, exist_ok=True)

@@ -24,6 +24,10 @@ if(CMAKE_CROSSCOMPILING) # the rest builds and runs host programs against the ta
   return()
 endif()
 
+# The exported symbols are the version script's and the Debian symbols file's, each in the header.
+add_test(NAME libacceld.exported_symbols
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/exported_symbols_test.sh $<TARGET_FILE:libacceld> ${PROJECT_SOURCE_DIR})
+
 # The Python package's suite, with Debian's python3-pytest (tools/install-deps.sh installs it), one CTest
 # entry per module so that they run side by side. Debian's interpreter first: that is where
 # python3-pytest is.
