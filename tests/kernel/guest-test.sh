@@ -276,6 +276,7 @@ check "no stuck-data re-initialisation while the player plays ($stuck_before bef
 note "counters: $(timeout 10 accelctl status --json 2>/dev/null | jq -c '.sensor.counters')"
 
 note "daemon and player checked after $(elapsed) s"
+. /opt/acceld-test/client-library.sh # the C and Python client libraries, from their packages
 main_pid() { systemctl show -P MainPID acceld.service; }
 restarted() {
     local old=$1

@@ -95,6 +95,7 @@ mirror=$(sed -n 's/^URIs: *\([^ ]*\).*/\1/p' /etc/apt/sources.list.d/debian.sour
 deb_depends=$(dpkg-deb -f "$deb" Depends Recommends | tr ',|' '\n\n' | sed -e 's/(.*)//' -e 's/^[A-Za-z-]*: *//' \
   | awk 'NF { print $1 }' | sort -u | paste -sd, -)
 include="systemd,systemd-sysv,udev,kmod,i2c-tools,gpiod,procps,socat,jq,mosquitto,mosquitto-clients,${deb_depends}"
+include+=",gcc,libc6-dev,pkg-config,python3" # client-library.sh builds and runs the examples
 # On tmpfs: dpkg syncs every file it unpacks, which costs minutes on a disk.
 mkdir -p rootfs
 $sudo mount -t tmpfs -o size=3G,mode=0755 acceld-test-rootfs rootfs
@@ -141,7 +142,10 @@ ln -sf /dev/null rootfs/etc/systemd/system/apt-daily-upgrade.timer
 ln -sf /dev/null rootfs/etc/systemd/system/mosquitto.service
 mkdir -p rootfs/opt/acceld-test
 cp "$deb" rootfs/opt/acceld-test/acceld.deb
-cp "$here/guest-test.sh" sensor_player rootfs/opt/acceld-test/
+for p in libacceld0 libacceld-dev python3-acceld; do # built beside it, for client-library.sh
+  cp "$(dirname "$deb")/${p}_$(dpkg-deb -f "$deb" Version)_"*.deb "rootfs/opt/acceld-test/$p.deb" || die "no $p package beside $deb"
+done
+cp "$here/guest-test.sh" "$here/client-library.sh" sensor_player rootfs/opt/acceld-test/
 cp "$here/acceld-kernel-test.service" rootfs/etc/systemd/system/
 ln -sf ../acceld-kernel-test.service rootfs/etc/systemd/system/multi-user.target.wants/acceld-kernel-test.service
 
