@@ -58,31 +58,37 @@ def parse_line(line: bytes) -> dict[str, Any]:
     return obj
 
 
+_NUMBER = (int, float)  # by exact type: a bool is an int to isinstance, not a number here
+
+
 def _number(obj: Mapping[str, Any], key: str) -> float:
     v = obj.get(key)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+    if type(v) not in _NUMBER or not math.isfinite(v):
         raise ProtocolError(f"SAMPLE: {key!r} is not a finite number")
     return float(v)
 
 
 def _count(obj: Mapping[str, Any], key: str) -> int:
     v = obj.get(key)
-    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+    if type(v) is not int or v < 0:
         raise ProtocolError(f"SAMPLE: {key!r} is not a count")
     return v
 
 
 def _vector(obj: Mapping[str, Any], key: str) -> Vector:
     v = obj.get(key)
-    if not isinstance(v, list) or len(v) != 3:
+    if type(v) is not list or len(v) != 3:
         raise ProtocolError(f"SAMPLE: {key!r} is not three numbers")
-    x, y, z = (_number({"v": c}, "v") for c in v)
-    return (x, y, z)
+    x, y, z = v
+    if (type(x) not in _NUMBER or type(y) not in _NUMBER or type(z) not in _NUMBER
+            or not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z))):
+        raise ProtocolError(f"SAMPLE: {key!r} is not three finite numbers")
+    return (float(x), float(y), float(z))
 
 
 def _flag(obj: Mapping[str, Any], key: str) -> bool:
     v = obj.get(key, False)
-    if not isinstance(v, bool):
+    if type(v) is not bool:
         raise ProtocolError(f"SAMPLE: {key!r} is not true or false")
     return v
 
@@ -140,7 +146,7 @@ class Sample:
             saturated=_flag(obj, "saturated"),
             gap=_flag(obj, "gap"),
             dropped=_count(obj, "dropped") if "dropped" in obj else 0,
-            extra={k: v for k, v in obj.items() if k not in _SAMPLE_MEMBERS},
+            extra={} if obj.keys() <= _SAMPLE_MEMBERS else {k: v for k, v in obj.items() if k not in _SAMPLE_MEMBERS},
         )
 
 
