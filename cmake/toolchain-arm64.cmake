@@ -17,3 +17,6 @@ find_program(ACCELD_QEMU_AARCH64 NAMES qemu-aarch64-static qemu-aarch64 REQUIRED
 set(CMAKE_CROSSCOMPILING_EMULATOR ${ACCELD_QEMU_AARCH64})
 
 set(ACCELD_DEB_ARCHITECTURE arm64)
+# Libraries in Debian's multiarch directory, /usr/lib/aarch64-linux-gnu, as a native build puts them in
+# /usr/lib/x86_64-linux-gnu: GNUInstallDirs does not choose it when cross-compiling.
+set(CMAKE_INSTALL_LIBDIR lib/${CMAKE_LIBRARY_ARCHITECTURE})

@@ -29,7 +29,10 @@ enum {
     kQueueCapacity = 256, // samples kept while a request waits: seconds of a 40 Hz stream
     kOpenTimeoutMs = 10000,
     kWatchTimeoutMs = 5000,
-    kCalibrationSilenceMs = 120000,
+    // A person may take minutes over a pose and the daemon says nothing meanwhile: after this silence
+    // the library asks `status`, and waits on for as long as the daemon answers within kAliveTimeoutMs.
+    kCalibrationSilenceMs = 5000,
+    kAliveTimeoutMs = 5000,
     kCancelTimeoutMs = 10000,
     kRetryMs = 100,
 };
@@ -778,15 +781,40 @@ ACCELD_EXPORT int acceld_calibrate(struct acceld_client* client,
         return n;
     char* text;
     size_t len;
-    // The first answer: a PROGRESS (the session started) or an ERROR (busy, permission, bad_request).
-    int r = transact(c, request, (size_t)n, "PROGRESS", kCalibrationSilenceMs, &text, &len);
+    // The first answer: a PROGRESS (the session started) or an ERROR (busy, permission, bad_request);
+    // the loop below takes whichever object comes first.
+    int r = transact(c, request, (size_t)n, NULL, kAliveTimeoutMs, &text, &len);
     if (r != 0)
         return r;
     int cancel_sent = 0;
     int have_progress = 0;
+    int asked_alive = 0;
     struct acceld_progress p = { 0 };
     int64_t deadline = deadline_after(kCalibrationSilenceMs);
     for (;;) {
+        if (r == -ETIMEDOUT && !cancel_sent && !asked_alive) {
+            // Silent: waiting for the person, or gone? The session's end would come on this
+            // connection, so a daemon that answers is one whose session still runs.
+            static const char status[] = "{\"cmd\":\"status\"}\n";
+            if ((r = send_all(c, status, sizeof status - 1, deadline_after(kAliveTimeoutMs))) != 0) {
+                c->broken = 1;
+                return r;
+            }
+            asked_alive = 1;
+            deadline = deadline_after(kAliveTimeoutMs);
+            do
+                r = next_line(c, deadline, &text, &len);
+            while (r == -EPROTO);
+            continue;
+        }
+        if (r == 0 && asked_alive && is_class(c, "STATUS")) {
+            asked_alive = 0;
+            deadline = deadline_after(kCalibrationSilenceMs);
+            do
+                r = next_line(c, deadline, &text, &len);
+            while (r == -EPROTO);
+            continue;
+        }
         if (r == -EINTR) {
             // A signal: the callback is asked again with the last PROGRESS, so that one that checks a
             // flag set by a signal handler can cancel at once.

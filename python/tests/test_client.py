@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import os
 import statistics
+import threading
 import time
 
 import pytest
@@ -204,6 +205,28 @@ def test_calibrate_reports_progress_and_the_result(start_daemon):
     assert "captured" in states and states[-1] == "done"
     assert any(p.instruction for p in seen)
     assert all(p.raw["class"] == "PROGRESS" for p in seen)
+
+
+def test_calibrate_waits_while_the_daemon_answers(start_daemon):
+    # A person may take minutes over a pose while the daemon says nothing: with the sensor gone for
+    # longer than the client's silence, the client asks `status` and waits on with the session.
+    d = start_daemon(FAST_CALIBRATION)
+    timers: list[threading.Timer] = []
+
+    def fault(which: str) -> None:
+        with acceld.Client(d.socket) as admin:
+            assert admin.request({"cmd": "simulate_fault", "fault": which})["class"] == "FAULT"
+
+    def vanish_once(p: acceld.Progress) -> None:
+        if not timers:
+            fault("vanish")
+            timers.append(threading.Timer(9.0, fault, ("clear",)))
+            timers[0].start()
+
+    with acceld.Client(d.socket) as c:
+        result = c.calibrate(progress=vanish_once, poses=6, dry_run=True)
+    timers[0].join()
+    assert result["class"] == "CALIBRATION" and result["fit"]["poses"] == 6
 
 
 def test_an_exception_in_the_progress_callback_cancels_the_session(start_daemon):

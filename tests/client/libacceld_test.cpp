@@ -3,6 +3,7 @@
 // harness), used only through the library's public API, as a program would.
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <ctime>
@@ -549,6 +550,56 @@ TEST(LibAcceld, CalibrateReportsProgressAndTheResult)
     EXPECT_NE(std::find(log.states.begin(), log.states.end(), "captured"), log.states.end());
     EXPECT_EQ(log.states.back(), "done");
     EXPECT_TRUE(std::is_sorted(log.fractions.begin(), log.fractions.end()));
+}
+
+// A person may take minutes over a pose while the daemon says nothing. The session waits here on a
+// sensor gone for longer than the library's silence: the library asks `status`, the daemon answers,
+// and the session goes on to its result once the sensor is back.
+struct VanishOnce {
+    std::string socket;
+    bool done = false;
+    std::thread clearer;
+};
+
+int vanish_at_first_progress(const acceld_progress*, void* user)
+{
+    auto* v = static_cast<VanishOnce*>(user);
+    if (v->done)
+        return 0;
+    v->done = true;
+    const auto fault = [path = v->socket](const char* which) {
+        Handle admin = open_client(path);
+        ASSERT_TRUE(admin);
+        const std::string request = std::string("{\"cmd\":\"simulate_fault\",\"fault\":\"") + which + "\"}";
+        const char* reply = nullptr;
+        EXPECT_EQ(acceld_request(admin.get(), request.c_str(), &reply, 5000), 0) << which;
+    };
+    fault("vanish");
+    v->clearer = std::thread([fault] {
+        std::this_thread::sleep_for(std::chrono::seconds(9)); // beyond the 5 s silence before asking
+        fault("clear");
+    });
+    return 0;
+}
+
+TEST(LibAcceld, CalibrateWaitsWhileTheDaemonAnswers)
+{
+    Simulated sim("lib-patient", kFastCalibration);
+    ASSERT_TRUE(sim.ok) << sim.error;
+    Handle c = open_client(sim.daemon.socket_path());
+    ASSERT_TRUE(c);
+    acceld_calibrate_options o {};
+    o.size = sizeof o;
+    o.poses = 6;
+    o.dry_run = true;
+    VanishOnce v { sim.daemon.socket_path() };
+    const char* result = nullptr;
+    const int r = acceld_calibrate(c.get(), &o, vanish_at_first_progress, &v, &result);
+    if (v.clearer.joinable())
+        v.clearer.join();
+    ASSERT_EQ(r, 0) << acceld_strerror(r) << ": " << acceld_error_message(c.get());
+    EXPECT_EQ(json::parse(result).value("class", ""), "CALIBRATION");
+    EXPECT_EQ(sim.daemon.log().find("its client went away"), std::string::npos) << sim.daemon.log();
 }
 
 TEST(LibAcceld, ACallbackCancelsTheCalibration)

@@ -218,7 +218,9 @@ struct acceld_calibrate_options {
  * calling `progress` (may be NULL) for each PROGRESS object, until the daemon's CALIBRATION answer,
  * which goes to *calibration_json (may be NULL; owned by the handle). Returns 0; -ECANCELED when the
  * callback cancelled the session (the daemon confirmed it); ACCELD_E_BUSY when another runs;
- * ACCELD_E_FAILED when the fit refused the data; -ETIMEDOUT when the daemon sent nothing for 120 s.
+ * ACCELD_E_FAILED when the fit refused the data; -ETIMEDOUT when the daemon stops answering:
+ * while a session waits for the person (which may take any time), the library asks `status` after 5 s
+ * of silence and waits on for as long as the daemon answers within 5 s.
  * When a signal interrupts the wait, the callback is called again with the last PROGRESS, so that one
  * that checks a flag set by a signal handler can cancel at once. `options` may be NULL; otherwise its
  * size must be set (-EINVAL without it; -E2BIG for a field set that this library does not know).

@@ -14,7 +14,8 @@ from . import _protocol as proto
 from ._protocol import DEFAULT, Progress, Sample, Session, Version
 from .errors import AcceldError, Cancelled, ConnectionLost, DaemonError, ProtocolError, Timeout
 
-CALIBRATION_SILENCE_S = 120.0
+CALIBRATION_SILENCE_S = 5.0  # then `status` is asked, and the wait goes on while it is answered
+ALIVE_TIMEOUT_S = 5.0
 CANCEL_TIMEOUT_S = 10.0
 RETRY_S = 0.1
 
@@ -237,7 +238,7 @@ class AsyncClient:
         """A calibration session (see :meth:`acceld.Client.calibrate`); `progress` may be a plain
         function or a coroutine function. Cancelling the task cancels the session on the daemon."""
         line = proto.calibrate_line(method, poses, free, duration, dry_run)
-        obj = await self._transact(line, "PROGRESS", CALIBRATION_SILENCE_S)
+        obj = await self._transact(line, None, CANCEL_TIMEOUT_S)
         try:
             while True:
                 step = self._session.calibration_step(obj)
@@ -248,7 +249,7 @@ class AsyncClient:
                             await result
                 elif step is not None:
                     return step
-                obj = await self._object(CALIBRATION_SILENCE_S)
+                obj = await self._session_object()
         except (Cancelled, ConnectionLost, DaemonError):
             raise
         except Timeout:
@@ -257,6 +258,25 @@ class AsyncClient:
         except BaseException:
             await asyncio.shield(self._cancel())
             raise
+
+    async def _session_object(self) -> dict[str, Any]:
+        """The session's next object, asking `status` after a silence (see Client._session_object)."""
+        asked = False
+        while True:
+            try:
+                obj = await self._object(ALIVE_TIMEOUT_S if asked else CALIBRATION_SILENCE_S)
+            except Timeout:
+                if asked:
+                    raise
+                assert self._writer is not None
+                self._writer.write(proto.request_line("status"))
+                await self._writer.drain()
+                asked = True
+                continue
+            if asked and obj.get("class") == "STATUS":
+                asked = False
+                continue
+            return obj
 
     async def _cancel(self) -> None:
         try:

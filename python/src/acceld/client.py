@@ -15,7 +15,8 @@ from .errors import AcceldError, Cancelled, ConnectionLost, DaemonError, Protoco
 from ._protocol import DEFAULT, Progress, Sample, Session, Version
 
 # How long a calibration may go without a word from the daemon, and how long a cancel may take.
-CALIBRATION_SILENCE_S = 120.0
+CALIBRATION_SILENCE_S = 5.0  # then `status` is asked, and the wait goes on while it is answered
+ALIVE_TIMEOUT_S = 5.0
 CANCEL_TIMEOUT_S = 10.0
 RETRY_S = 0.1
 
@@ -258,7 +259,7 @@ class Client:
         :class:`Progress`; returns the daemon's CALIBRATION object. An exception from the callback (or
         KeyboardInterrupt) cancels the session on the daemon before it propagates."""
         line = proto.calibrate_line(method, poses, free, duration, dry_run)
-        obj = self._transact(line, "PROGRESS", CALIBRATION_SILENCE_S)
+        obj = self._transact(line, None, CANCEL_TIMEOUT_S)
         try:
             while True:
                 step = self._session.calibration_step(obj)
@@ -267,7 +268,7 @@ class Client:
                         progress(step)
                 elif step is not None:
                     return step
-                obj = self._object_skipping_garbage(_deadline(CALIBRATION_SILENCE_S))
+                obj = self._session_object()
         except (Cancelled, ConnectionLost, DaemonError):
             raise
         except Timeout:
@@ -276,6 +277,27 @@ class Client:
         except BaseException:
             self._cancel()
             raise
+
+    def _session_object(self) -> dict[str, Any]:
+        """The session's next object. A person may take minutes over a pose, and the daemon says nothing
+        meanwhile: a silence is asked about with `status`, and the wait goes on for as long as the daemon
+        answers (the session's end would come on this connection). Timeout when it does not."""
+        asked = False
+        while True:
+            try:
+                obj = self._object_skipping_garbage(_deadline(ALIVE_TIMEOUT_S if asked else CALIBRATION_SILENCE_S))
+            except Timeout:
+                if asked:
+                    raise
+                assert self._sock is not None
+                self._sock.settimeout(ALIVE_TIMEOUT_S)
+                self._sock.sendall(proto.request_line("status"))
+                asked = True
+                continue
+            if asked and obj.get("class") == "STATUS":
+                asked = False
+                continue
+            return obj
 
     def _cancel(self) -> None:
         """Cancels the running session and waits (bounded) for the daemon to confirm it."""
