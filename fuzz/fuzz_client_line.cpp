@@ -135,6 +135,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
         FUZZ_CHECK(std::isfinite(scalars[i]), text);
         FUZZ_CHECK(j[names[i]].is_number() && j[names[i]].get<double>() == scalars[i], text);
     }
+    if (s.fields & ACCELD_FIELD_INCLINATION)
+        FUZZ_CHECK(j["inclination"].is_number() && j["inclination"].get<double>() == s.inclination, text);
     for (int i = 0; i < 3; ++i) {
         FUZZ_CHECK(std::isfinite(s.g[i]) && j["g"][i].get<double>() == s.g[i], text);
         if (s.fields & ACCELD_FIELD_RAW)

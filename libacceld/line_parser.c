@@ -369,6 +369,7 @@ static const struct key_entry kKeys[] = {
     { "ms2", ACCELD_KEY_MS2 },
     { "pitch", ACCELD_KEY_PITCH },
     { "roll", ACCELD_KEY_ROLL },
+    { "inclination", ACCELD_KEY_INCLINATION },
     { "calibrated", ACCELD_KEY_CALIBRATED },
     { "health", ACCELD_KEY_HEALTH },
     { "averaged", ACCELD_KEY_AVERAGED },
@@ -444,6 +445,9 @@ static void take_member(struct acceld_line* line, uint32_t bit, const char* v, s
         break;
     case ACCELD_KEY_ROLL:
         ok = read_double(v, n, loc, &line->roll);
+        break;
+    case ACCELD_KEY_INCLINATION:
+        ok = read_double(v, n, loc, &line->inclination);
         break;
     case ACCELD_KEY_FRACTION:
         ok = read_double(v, n, loc, &line->fraction);
@@ -564,7 +568,8 @@ int acceld_line_sample(const struct acceld_line* line, struct acceld_sample* sam
         return -EPROTO;
     // A member the client reads that is there but malformed makes the whole sample suspect.
     const uint32_t sample_keys = required | ACCELD_KEY_RAW | ACCELD_KEY_MS2 | ACCELD_KEY_HEALTH
-        | ACCELD_KEY_AVERAGED | ACCELD_KEY_SATURATED | ACCELD_KEY_GAP | ACCELD_KEY_DROPPED;
+        | ACCELD_KEY_AVERAGED | ACCELD_KEY_SATURATED | ACCELD_KEY_GAP | ACCELD_KEY_DROPPED
+        | ACCELD_KEY_INCLINATION;
     if ((line->seen & sample_keys) != (line->ok & sample_keys))
         return -EPROTO;
     memset(sample, 0, sizeof *sample);
@@ -582,6 +587,10 @@ int acceld_line_sample(const struct acceld_line* line, struct acceld_sample* sam
     if (line->ok & ACCELD_KEY_MS2) {
         memcpy(sample->ms2, line->ms2, sizeof sample->ms2);
         sample->fields |= ACCELD_FIELD_MS2;
+    }
+    if (line->ok & ACCELD_KEY_INCLINATION) {
+        sample->inclination = line->inclination;
+        sample->fields |= ACCELD_FIELD_INCLINATION;
     }
     if (line->ok & ACCELD_KEY_AVERAGED) {
         sample->averaged = (uint32_t)line->averaged;

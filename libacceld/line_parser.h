@@ -48,6 +48,7 @@ enum {
     ACCELD_KEY_RELEASE = 1u << 22,
     ACCELD_KEY_PROTO_MAJOR = 1u << 23,
     ACCELD_KEY_PROTO_MINOR = 1u << 24,
+    ACCELD_KEY_INCLINATION = 1u << 25,
 };
 
 /* The members of one line that the client reads; the rest is checked and passed over. */
@@ -56,7 +57,7 @@ struct acceld_line {
     uint32_t ok; /* ACCELD_KEY_* present and well-formed */
     char cls[16]; /* "class", decoded; "" when absent or longer */
     uint64_t seq, averaged, dropped;
-    double time, mono, pitch, roll, fraction;
+    double time, mono, pitch, roll, inclination, fraction;
     double raw[3], g[3], ms2[3];
     int64_t pose, poses, proto_major, proto_minor;
     int calibrated, saturated, gap;

@@ -80,12 +80,14 @@ of the daemon's admin group.
 # THE SAMPLE
 
 *struct acceld_sample* is one SAMPLE object of the protocol: _seq_, _time_ (Unix seconds), _mono_
-(CLOCK_MONOTONIC seconds), _raw_[3] (counts), _g_[3], _ms2_[3], _pitch_ and _roll_ (degrees),
+(CLOCK_MONOTONIC seconds), _raw_[3] (counts), _g_[3], _ms2_[3], _pitch_, _roll_ and
+_inclination_ (degrees; the z axis's angle from vertical),
 _calibrated_, _health_ (*ACCELD_HEALTH_NONE*, *ACCELD_HEALTH_UNKNOWN*, *ACCELD_HEALTH_OK*,
 *ACCELD_HEALTH_DRIFTED*), _averaged_, _flags_
 (*ACCELD_SAMPLE_SATURATED*, *ACCELD_SAMPLE_GAP*) and _dropped_, the messages this client lost just
 before this one. _fields_ says which of the members a SAMPLE may lack were present
-(*ACCELD_FIELD_RAW*, *ACCELD_FIELD_MS2*, *ACCELD_FIELD_AVERAGED*, *ACCELD_FIELD_HEALTH*).
+(*ACCELD_FIELD_RAW*, *ACCELD_FIELD_MS2*, *ACCELD_FIELD_AVERAGED*, *ACCELD_FIELD_HEALTH*,
+*ACCELD_FIELD_INCLINATION*).
 
 Its size and layout never change within *libacceld.so.0*: fields the protocol adds take the reserved
 room at its end, each with an *ACCELD_FIELD_\** bit, so that programs built against an older header

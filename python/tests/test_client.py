@@ -39,6 +39,7 @@ def test_read_gives_the_latest_sample(daemon):
     assert abs(s.mono - time.monotonic()) < 1.0
     assert abs(s.time - time.time()) < 2.0
     assert abs(s.pitch) < 10 and abs(s.roll) < 10
+    assert s.inclination == pytest.approx(math.degrees(math.acos(s.g[2] / math.hypot(*s.g))), abs=1e-2)
     assert s.extra == {}
 
 

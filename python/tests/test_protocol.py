@@ -24,13 +24,14 @@ def test_a_sample_reads_as_the_protocol_has_it():
 
 def test_members_this_version_does_not_know_are_kept_in_extra():
     s = acceld.Sample.from_object({**SAMPLE, "inclination": 0.14, "reference": {"applied": True}})
-    assert s.extra == {"inclination": 0.14, "reference": {"applied": True}}
+    assert s.inclination == 0.14
+    assert s.extra == {"reference": {"applied": True}}
 
 
 @pytest.mark.parametrize("change", [
     {"seq": -1}, {"seq": 1.5}, {"seq": True}, {"seq": "1"}, {"g": [0, 0]}, {"g": [0, "0", 1]},
     {"g": None}, {"pitch": "0"}, {"calibrated": 1}, {"raw": None}, {"averaged": -5}, {"health": 1},
-    {"gap": "yes"}, {"dropped": -1}, {"class": "sample"},
+    {"gap": "yes"}, {"dropped": -1}, {"class": "sample"}, {"inclination": "0"},
 ])
 def test_a_malformed_sample_is_a_protocol_error(change):
     with pytest.raises(acceld.ProtocolError):

@@ -572,7 +572,8 @@ int vanish_at_first_progress(const acceld_progress*, void* user)
         ASSERT_TRUE(admin);
         const std::string request = std::string("{\"cmd\":\"simulate_fault\",\"fault\":\"") + which + "\"}";
         const char* reply = nullptr;
-        EXPECT_EQ(acceld_request(admin.get(), request.c_str(), &reply, 5000), 0) << which;
+        ASSERT_GT(acceld_request(admin.get(), request.c_str(), &reply, 5000), 0) << which;
+        EXPECT_EQ(json::parse(reply).value("class", ""), "FAULT") << reply;
     };
     fault("vanish");
     v->clearer = std::thread([fault] {
@@ -592,7 +593,8 @@ TEST(LibAcceld, CalibrateWaitsWhileTheDaemonAnswers)
     o.size = sizeof o;
     o.poses = 6;
     o.dry_run = true;
-    VanishOnce v { sim.daemon.socket_path() };
+    VanishOnce v;
+    v.socket = sim.daemon.socket_path();
     const char* result = nullptr;
     const int r = acceld_calibrate(c.get(), &o, vanish_at_first_progress, &v, &result);
     if (v.clearer.joinable())

@@ -57,7 +57,8 @@ std::string decoded(const acceld_span& span, size_t cap = 256)
 
 const char* kSample = R"({"class":"SAMPLE","seq":1234,"time":1797215143.810303,"mono":2955.925672,)"
                       R"("raw":[21.40,-34.60,260.60],"g":[0.00121,-0.00214,1.00002],)"
-                      R"("ms2":[0.0119,-0.0210,9.8067],"pitch":-0.069,"roll":-0.123,"calibrated":true,)"
+                      R"("ms2":[0.0119,-0.0210,9.8067],"pitch":-0.069,"roll":-0.123,"inclination":0.141,)"
+                      R"("calibrated":true,)"
                       R"("health":"ok","averaged":5})";
 
 TEST(LineParser, ReadsTheProtocolsSample)
@@ -72,10 +73,13 @@ TEST(LineParser, ReadsTheProtocolsSample)
     EXPECT_DOUBLE_EQ(s.ms2[2], 9.8067);
     EXPECT_DOUBLE_EQ(s.pitch, -0.069);
     EXPECT_DOUBLE_EQ(s.roll, -0.123);
+    EXPECT_DOUBLE_EQ(s.inclination, 0.141);
     EXPECT_TRUE(s.calibrated);
     EXPECT_EQ(s.health, ACCELD_HEALTH_OK);
     EXPECT_EQ(s.averaged, 5u);
-    EXPECT_EQ(s.fields, ACCELD_FIELD_RAW | ACCELD_FIELD_MS2 | ACCELD_FIELD_AVERAGED | ACCELD_FIELD_HEALTH);
+    EXPECT_EQ(s.fields,
+        ACCELD_FIELD_RAW | ACCELD_FIELD_MS2 | ACCELD_FIELD_AVERAGED | ACCELD_FIELD_HEALTH
+            | ACCELD_FIELD_INCLINATION);
     EXPECT_EQ(s.flags, 0u);
     EXPECT_EQ(s.dropped, 0u);
 }
@@ -102,6 +106,8 @@ TEST(LineParser, AgreesWithNlohmannOnTheGoldenReplay)
         }
         EXPECT_EQ(s.pitch, j["pitch"].get<double>());
         EXPECT_EQ(s.roll, j["roll"].get<double>());
+        ASSERT_TRUE(s.fields & ACCELD_FIELD_INCLINATION) << text;
+        EXPECT_EQ(s.inclination, j["inclination"].get<double>());
         EXPECT_EQ(s.calibrated, j["calibrated"].get<bool>());
         EXPECT_EQ(s.mono, 12.5 + static_cast<double>(n));
         ++n;
@@ -119,7 +125,8 @@ TEST(LineParser, FlagsDroppedAndUnknownMembers)
         0);
     EXPECT_EQ(s.flags, ACCELD_SAMPLE_SATURATED | ACCELD_SAMPLE_GAP);
     EXPECT_EQ(s.dropped, 12u);
-    EXPECT_EQ(s.fields, 0u) << "raw, ms2, averaged and health were absent";
+    EXPECT_EQ(s.fields, ACCELD_FIELD_INCLINATION) << "raw, ms2, averaged and health were absent";
+    EXPECT_EQ(s.inclination, 0.5);
     EXPECT_EQ(s.health, ACCELD_HEALTH_NONE);
     // A verdict the library does not know yet reads as unknown.
     ASSERT_EQ(parse_sample(R"({"class":"SAMPLE","seq":7,"time":1,"mono":2,"g":[0,0,1],"pitch":0,"roll":0,)"

@@ -69,6 +69,7 @@ const char* acceld_strerror(int error);
 #define ACCELD_FIELD_MS2 (1u << 1)
 #define ACCELD_FIELD_AVERAGED (1u << 2)
 #define ACCELD_FIELD_HEALTH (1u << 3)
+#define ACCELD_FIELD_INCLINATION (1u << 4)
 
 /* The calibration's health verdict on calibrated samples (STATUS calibration.health). */
 enum acceld_health {
@@ -100,7 +101,8 @@ struct acceld_sample {
     int32_t health; /* enum acceld_health (ACCELD_FIELD_HEALTH) */
     bool calibrated; /* whether a calibration was applied */
     uint8_t reserved_bytes[7];
-    double reserved[10]; /* zero; room for the fields the protocol adds */
+    double inclination; /* degrees: the z axis's angle from vertical (ACCELD_FIELD_INCLINATION) */
+    double reserved[9]; /* zero; room for the fields the protocol adds */
 };
 
 /* An open connection to acceld. */

@@ -94,7 +94,7 @@ def _flag(obj: Mapping[str, Any], key: str) -> bool:
 
 
 _SAMPLE_MEMBERS = frozenset(
-    {"class", "seq", "time", "mono", "raw", "g", "ms2", "pitch", "roll", "calibrated", "health", "averaged",
+    {"class", "seq", "time", "mono", "raw", "g", "ms2", "pitch", "roll", "inclination", "calibrated", "health", "averaged",
      "saturated", "gap", "dropped"}
 )
 
@@ -115,6 +115,7 @@ class Sample:
     ms2: Vector | None = None
     averaged: int | None = None
     health: str | None = None
+    inclination: float | None = None
     saturated: bool = False
     gap: bool = False
     dropped: int = 0
@@ -143,6 +144,7 @@ class Sample:
             ms2=_vector(obj, "ms2") if "ms2" in obj else None,
             averaged=_count(obj, "averaged") if "averaged" in obj else None,
             health=health,
+            inclination=_number(obj, "inclination") if "inclination" in obj else None,
             saturated=_flag(obj, "saturated"),
             gap=_flag(obj, "gap"),
             dropped=_count(obj, "dropped") if "dropped" in obj else 0,
