@@ -11,7 +11,8 @@ add_library(acceld_mqtt STATIC
   fleet_command.cpp
   fleet_view.cpp
   mqtt_client.cpp
-  payloads.cpp)
+  payloads.cpp
+  text.cpp)
 target_compile_definitions(acceld_mqtt PRIVATE ACCELD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(acceld_mqtt PUBLIC acceld_common PkgConfig::MOSQUITTO nlohmann_json::nlohmann_json
                       tomlplusplus::tomlplusplus CLI11::CLI11)
