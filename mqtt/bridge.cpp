@@ -276,7 +276,7 @@ void Bridge::on_connack(int code)
     if (config_.homeassistant) {
         for (const auto& d : discovery_configs(
                  { config_.client_id, config_.prefix, config_.discovery_prefix, ACCELD_VERSION }))
-            publish_retained(d.topic, d.payload.dump());
+            publish_retained(d.topic, json_text(d.payload));
     }
     status_dirty_ = true;
 }
@@ -400,7 +400,7 @@ void Bridge::enqueue_tilt(nlohmann::json payload)
 {
     ++counters_.tilt_messages;
     const uint64_t before = queue_.dropped();
-    queue_.push({ topics_.tilt, payload.dump(), config_.qos, false });
+    queue_.push({ topics_.tilt, json_text(payload), config_.qos, false });
     if (queue_.dropped() != before) {
         counters_.dropped_queue = queue_.dropped();
         if (broker_ == BrokerState::kConnected)
@@ -450,7 +450,7 @@ void Bridge::publish_status()
     if (broker_ != BrokerState::kConnected)
         return;
     publish_availability(false);
-    publish_retained(topics_.status, status_payload().dump());
+    publish_retained(topics_.status, json_text(status_payload()));
     status_dirty_ = false;
 }
 

@@ -28,11 +28,16 @@ struct Topics {
 inline constexpr const char* kOnline = "online";
 inline constexpr const char* kOffline = "offline";
 
+// The largest |g| a SAMPLE may carry per axis (the ADXL345 reads at most 16 g; beyond this a sample is
+// not a reading, and summing it could overflow).
+inline constexpr double kMaxG = 1000.0;
+
 // Sums acceld SAMPLEs until the next message is due. The message carries the mean of g over the block,
 // pitch and roll computed from that mean (the daemon's formulas), and the newest sample's seq and time.
 class TiltAccumulator {
 public:
-    // Adds one SAMPLE object; false (and nothing added) when it lacks g, seq or time.
+    // Adds one SAMPLE object; false (and nothing added) when it lacks g, seq, time or mono, or one of
+    // them (or "calibrated") is of the wrong type or not a finite number in range.
     bool add(const nlohmann::json& sample);
     size_t count() const { return n_; }
     double newest_mono() const { return mono_; }
@@ -73,6 +78,12 @@ private:
     bool started_ = false;
 };
 
+// The text of a payload as published: nlohmann's dump(), except that a number is written as the
+// shortest decimal that reads back as it (std::to_chars): dump() prints 0.41749 as 0.41749000000000003
+// (Grisu2 is not always shortest), so the 5 decimals a value was rounded to would not show. Strings
+// that are not UTF-8 are replaced, not thrown about.
+std::string json_text(const nlohmann::json& j);
+
 // pitch = atan2(-x, sqrt(y^2 + z^2)), roll = atan2(y, z), in degrees (docs/PROTOCOL.md).
 double pitch_deg(const std::array<double, 3>& g);
 double roll_deg(const std::array<double, 3>& g);
@@ -89,7 +100,9 @@ struct DeviceInfo {
     std::string sw_version;
 };
 
-// The client id as Home Assistant's discovery topics allow a node id: [a-zA-Z0-9_-], others become _.
+// The client id as Home Assistant's discovery topics allow a node id: [a-zA-Z0-9_-], others become _,
+// and then a hash of the client id follows ("pi.7" -> "pi_7_<8 hex>"), so that two client ids never
+// share a node id by accident.
 std::string discovery_node_id(const std::string& client_id);
 
 // Home Assistant MQTT discovery: sensors pitch, roll, |g| and a binary_sensor "calibrated", all on one

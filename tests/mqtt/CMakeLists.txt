@@ -3,7 +3,7 @@
 # started by each test on 127.0.0.1 at a free port with its own configuration (TLS certificates and
 # password files made in the test with openssl and mosquitto_passwd), and acceld --simulate boards.
 # The 16-board fleet case is labelled "long"; `ctest -L mqtt -LE long` runs the quick ones.
-add_executable(mqtt_tests mqtt_unit_test.cpp)
+add_executable(mqtt_tests mqtt_unit_test.cpp hostile_unit_test.cpp)
 target_link_libraries(mqtt_tests PRIVATE acceld_mqtt GTest::gtest_main)
 gtest_discover_tests(mqtt_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS mqtt TIMEOUT 60)
 

@@ -300,10 +300,10 @@ TEST(FleetView, TracksBoardsUnderThePattern)
 // https://www.home-assistant.io/integrations/mqtt/#discovery-messages), with their types.
 void check_discovery_common(const json& p, const std::string& prefix)
 {
-    static const std::set<std::string> allowed
-        = { "name", "unique_id", "object_id", "state_topic", "availability_topic", "payload_available",
-              "payload_not_available", "device", "value_template", "unit_of_measurement", "state_class",
-              "suggested_display_precision", "icon", "payload_on", "payload_off", "entity_category" };
+    static const std::set<std::string> allowed = { "name", "unique_id", "default_entity_id", "state_topic",
+        "availability_topic", "payload_available", "payload_not_available", "device", "origin",
+        "value_template", "unit_of_measurement", "state_class", "suggested_display_precision", "icon",
+        "payload_on", "payload_off", "entity_category" };
     for (const auto& [k, v] : p.items())
         EXPECT_TRUE(allowed.count(k)) << "field " << k << " is not in Home Assistant's schema";
     ASSERT_TRUE(p["state_topic"].is_string());
@@ -350,10 +350,13 @@ TEST(Discovery, ConfigsMatchHomeAssistantsSchema)
         }
     }
     EXPECT_EQ(unique_ids.size(), 4u);
-    EXPECT_TRUE(seen.count("homeassistant/sensor/pi_lab-3/pitch/config"));
-    EXPECT_TRUE(seen.count("homeassistant/sensor/pi_lab-3/roll/config"));
-    EXPECT_TRUE(seen.count("homeassistant/sensor/pi_lab-3/g_norm/config"));
-    EXPECT_TRUE(seen.count("homeassistant/binary_sensor/pi_lab-3/calibrated/config"));
+    // "." is not a node id's: the node id is pi_lab-3 and a hash of "pi.lab-3".
+    const std::string node = discovery_node_id("pi.lab-3");
+    EXPECT_EQ(node.rfind("pi_lab-3_", 0), 0u) << node;
+    EXPECT_TRUE(seen.count("homeassistant/sensor/" + node + "/pitch/config"));
+    EXPECT_TRUE(seen.count("homeassistant/sensor/" + node + "/roll/config"));
+    EXPECT_TRUE(seen.count("homeassistant/sensor/" + node + "/g_norm/config"));
+    EXPECT_TRUE(seen.count("homeassistant/binary_sensor/" + node + "/calibrated/config"));
     for (const auto& c : configs) {
         const std::string tpl = c.payload["value_template"];
         if (c.topic.find("/pitch/") != std::string::npos) {
