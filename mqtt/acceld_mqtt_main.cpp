@@ -77,44 +77,52 @@ int main(int argc, char** argv)
         std::fprintf(stderr, "<3>%s\n", s.error().message().c_str());
         return kExitConfig;
     }
-    auto given = [&app](const char* name) { return app.get_option(name)->count() > 0; };
-    if (given("--socket"))
+    // A flag overrides the file's value, and the file's line no longer explains an error in it.
+    auto given = [&app, &config](const char* name, const char* setting) {
+        const bool g = app.get_option(name)->count() > 0;
+        if (g)
+            config.origin.erase(setting);
+        return g;
+    };
+    if (given("--socket", "socket"))
         config.socket = socket;
-    if (given("--broker"))
+    if (given("--broker", "broker"))
         config.broker.url = broker;
-    if (given("--client-id"))
+    if (given("--client-id", "client_id"))
         config.client_id = client_id;
-    if (given("--prefix"))
+    if (given("--prefix", "prefix"))
         config.prefix = prefix;
-    if (given("--rate"))
+    if (given("--rate", "rate_hz"))
         config.rate_hz = rate;
-    if (given("--qos"))
+    if (given("--qos", "qos"))
         config.qos = qos;
-    if (given("--ca-file"))
+    if (given("--ca-file", "ca_file"))
         config.broker.tls.ca_file = ca;
-    if (given("--cert-file"))
+    if (given("--cert-file", "cert_file"))
         config.broker.tls.cert_file = cert;
-    if (given("--key-file"))
+    if (given("--key-file", "key_file"))
         config.broker.tls.key_file = key;
-    if (given("--username"))
+    if (given("--username", "username"))
         config.broker.username = user;
-    if (given("--password-file"))
+    if (given("--password-file", "password_file"))
         config.broker.password_file = password_file;
-    if (ha_opt->count() > 0)
+    if (ha_opt->count() > 0) {
         config.homeassistant = homeassistant;
-    if (given("--discovery-prefix"))
+        config.origin.erase("homeassistant");
+    }
+    if (given("--discovery-prefix", "discovery_prefix"))
         config.discovery_prefix = discovery;
-    if (given("--keepalive"))
+    if (given("--keepalive", "keepalive_s"))
         config.broker.keepalive_s = keepalive;
-    if (given("--queue-limit"))
+    if (given("--queue-limit", "queue_limit"))
         config.queue_limit = queue_limit;
-    if (given("--status-interval"))
+    if (given("--status-interval", "status_interval_s"))
         config.status_interval_s = status_interval;
-    if (given("--reconnect-min"))
+    if (given("--reconnect-min", "reconnect_min_s"))
         config.reconnect_min_s = reconnect_min;
-    if (given("--reconnect-max"))
+    if (given("--reconnect-max", "reconnect_max_s"))
         config.reconnect_max_s = reconnect_max;
-    if (given("--log-level"))
+    if (given("--log-level", "log_level"))
         config.log_level = log_level;
     if (auto s = finish_bridge_config(config); !s) {
         std::fprintf(stderr, "<3>%s\n", s.error().message().c_str());

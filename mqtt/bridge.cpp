@@ -14,6 +14,8 @@
 #include <sys/signalfd.h>
 #include <unistd.h>
 
+#include "mqtt/text.h"
+
 #ifndef ACCELD_VERSION
 #define ACCELD_VERSION "unknown"
 #endif
@@ -97,10 +99,8 @@ int Bridge::run(int signal_fd)
             --outstanding_;
     };
     cb.on_log = [this](int level, const char* text) {
-        if (level == MOSQ_LOG_ERR) {
-            last_tls_error_ = text;
+        if (level == MOSQ_LOG_ERR)
             log(Priority::kDebug, std::string("libmosquitto: ") + text);
-        }
     };
     auto client = MqttClient::create(config_.client_id, config_.broker, &will, std::move(cb));
     if (!client) {
@@ -109,10 +109,12 @@ int Bridge::run(int signal_fd)
     }
     mqtt_ = std::move(*client);
     log(Priority::kInfo,
-        "acceld-mqtt " ACCELD_VERSION ": " + config_.socket + " -> " + config_.broker.url + " as "
-            + config_.client_id + ", topics " + config_.prefix + "/{tilt,availability,status} at "
+        "acceld-mqtt " ACCELD_VERSION ": " + quote(config_.socket) + " -> " + config_.broker.url + " as "
+            + quote(config_.client_id) + ", topics " + config_.prefix + "/{tilt,availability,status} at "
             + num(config_.rate_hz) + " Hz, QoS " + std::to_string(config_.qos)
             + (config_.homeassistant ? ", Home Assistant discovery under " + config_.discovery_prefix : ""));
+    for (const auto& w : config_.broker.warnings)
+        log(Priority::kWarning, w);
     notify("READY=1\nSTATUS=connecting");
 
     double next_watchdog = 0;
@@ -126,6 +128,7 @@ int Bridge::run(int signal_fd)
             break;
         if (broker_ == BrokerState::kConnecting && now - broker_attempt_started_ > config_.broker.keepalive_s)
             broker_lost("no CONNACK within the keep-alive", now);
+        check_readings(now);
         if (broker_ == BrokerState::kConnected) {
             drain();
             if (now >= next_status_ && !status_pending_) {
@@ -187,7 +190,7 @@ int Bridge::run(int signal_fd)
                 rc = mqtt_->loop_misc();
             if (rc != MOSQ_ERR_SUCCESS && exit_code_ < 0 && broker_ != BrokerState::kWaiting
                 && !fatal_loop_error(rc))
-                broker_lost(MqttClient::describe(rc), now);
+                broker_lost(loop_error(rc), now);
         }
     }
     return exit_code_;
@@ -195,29 +198,35 @@ int Bridge::run(int signal_fd)
 
 bool Bridge::fatal_loop_error(int rc)
 {
-    if (rc != MOSQ_ERR_TLS)
+    if (rc != MOSQ_ERR_TLS || !MqttClient::is_permanent_tls_failure(mqtt_->last_error()))
         return false;
     log(Priority::kError,
-        "TLS with " + config_.broker.url + " failed" + (last_tls_error_.empty() ? "" : ": " + last_tls_error_)
+        "TLS with " + config_.broker.url + " failed"
+            + (mqtt_->last_error().empty() ? "" : ": " + mqtt_->last_error())
             + " (check ca_file, cert_file and key_file, and that the broker's certificate names "
             + config_.broker.address.host + "); not retrying");
     exit_code_ = kExitConfig;
     return true;
 }
 
+std::string Bridge::loop_error(int rc) const
+{
+    // A TLS failure says OpenSSL's reason ("unexpected eof while reading", "wrong version number").
+    if (rc == MOSQ_ERR_TLS && !mqtt_->last_error().empty())
+        return "TLS: " + mqtt_->last_error();
+    return MqttClient::describe(rc);
+}
+
 void Bridge::start_broker_connect(double now)
 {
     broker_attempt_started_ = now;
-    last_tls_error_.clear();
     const Status s = mqtt_->connect();
     if (s) {
         broker_ = BrokerState::kConnecting;
         return;
     }
-    if (s.error().code() == EIO && !last_tls_error_.empty()) {
-        fatal_loop_error(MOSQ_ERR_TLS);
+    if (s.error().code() == EIO && fatal_loop_error(MOSQ_ERR_TLS))
         return;
-    }
     broker_ = BrokerState::kConnecting; // so that broker_lost schedules the next attempt
     broker_lost(s.error().message(), now);
 }
@@ -226,6 +235,15 @@ void Bridge::broker_lost(const std::string& why, double now)
 {
     const bool was_connected = broker_ == BrokerState::kConnected;
     broker_ = BrokerState::kWaiting;
+    // The backoff starts again only after a connection that outlived the longest delay: a broker
+    // that takes each connection away soon after accepting it (another client with our id) is not a
+    // reason to come straight back.
+    if (was_connected && now - connected_at_ > broker_backoff_.max()) {
+        broker_backoff_.reset();
+        quick_losses_ = 0;
+    } else if (was_connected) {
+        ++quick_losses_;
+    }
     const double delay = broker_backoff_.next();
     next_broker_attempt_ = now + delay;
     if (was_connected) {
@@ -234,6 +252,14 @@ void Bridge::broker_lost(const std::string& why, double now)
             counters_.lost_in_flight += static_cast<uint64_t>(outstanding_);
         log(Priority::kWarning, "lost the broker " + config_.broker.url + ": " + why);
         notify("STATUS=broker lost, reconnecting");
+        // MQTT 3.1.1 gives no reason when a broker drops a client for a newer one with the same id.
+        if (quick_losses_ >= 2)
+            log(Priority::kWarning,
+                "the broker closed the connection " + std::to_string(quick_losses_)
+                    + " times in a row soon after accepting it: client id in use? Another client may be "
+                      "connecting as "
+                    + quote(config_.client_id)
+                    + " (two boards with the same host name?); give each board its own client_id");
     }
     outstanding_ = 0;
     availability_sent_.clear();
@@ -266,7 +292,7 @@ void Bridge::on_connack(int code)
     }
     broker_ = BrokerState::kConnected;
     broker_ever_connected_ = true;
-    broker_backoff_.reset();
+    connected_at_ = mono_now();
     ++counters_.broker_connects;
     outstanding_ = 0;
     log(Priority::kNotice, "connected to " + config_.broker.url);
@@ -314,6 +340,7 @@ void Bridge::acceld_lost(const std::string& why, double now)
 {
     link_.close();
     acceld_up_ = false;
+    readings_flowing_ = false;
     status_pending_ = false;
     ++counters_.acceld_disconnects;
     sensor_state_ = "unknown";
@@ -343,9 +370,34 @@ void Bridge::handle_object(const nlohmann::json& j, double now)
     }
 }
 
+void Bridge::check_readings(double now)
+{
+    // acceld's watch stream stops when the sensor is gone or acceld is stalled; the board is then not
+    // online, and the status says why as soon as acceld answers.
+    const double limit = std::max(3.0, daemon_rate_hz_ > 0 ? 3.0 / daemon_rate_hz_ : 0.0);
+    if (!acceld_up_ || !readings_flowing_ || now - last_sample_at_ <= limit)
+        return;
+    readings_flowing_ = false;
+    log(Priority::kWarning, "no readings from acceld for " + num(now - last_sample_at_) + " s");
+    if (!status_pending_ && link_.send({ { "cmd", "status" } }))
+        status_pending_ = true;
+    publish_availability(false);
+    status_dirty_ = true;
+}
+
 void Bridge::handle_sample(const nlohmann::json& j, double now)
 {
     ++counters_.samples;
+    last_sample_at_ = now;
+    if (!readings_flowing_) {
+        readings_flowing_ = true;
+        if (counters_.samples > 1)
+            log(Priority::kInfo, "readings from acceld flow again");
+        if (!status_pending_ && link_.send({ { "cmd", "status" } }))
+            status_pending_ = true;
+        publish_availability(false);
+        status_dirty_ = true;
+    }
     if (auto d = j.find("dropped"); d != j.end() && d->is_number_unsigned())
         counters_.daemon_dropped += d->get<uint64_t>();
     if (!accumulator_.add(j)) {
@@ -437,8 +489,9 @@ void Bridge::publish_retained(const std::string& topic, const std::string& paylo
 
 void Bridge::publish_availability(bool force)
 {
-    // Online while the board's readings flow: the bridge is connected and so is acceld.
-    const std::string a = acceld_up_ ? kOnline : kOffline;
+    // Online while the board's readings flow: the bridge is connected, and so is acceld, and its
+    // samples arrive.
+    const std::string a = acceld_up_ && readings_flowing_ ? kOnline : kOffline;
     if (broker_ != BrokerState::kConnected || (!force && a == availability_sent_))
         return;
     publish_retained(topics_.availability, a);
@@ -462,6 +515,7 @@ nlohmann::json Bridge::status_payload() const
         { "time", std::round(unix_now() * 1000.0) / 1000.0 },
         { "uptime", std::round((mono_now() - started_) * 10.0) / 10.0 },
         { "acceld", acceld_up_ ? "connected" : "disconnected" },
+        { "readings", readings_flowing_ ? "flowing" : "stopped" },
         { "sensor",
             { { "state", sensor_state_ }, { "rate_hz", daemon_rate_hz_ }, { "simulated", simulated_ } } },
         { "publish",
@@ -485,9 +539,14 @@ void Bridge::shutdown()
     notify("STOPPING=1");
     if (broker_ != BrokerState::kConnected)
         return;
-    // A clean disconnect does not send the will: say offline ourselves, and wait (bounded) for it.
+    // A clean disconnect does not send the will: say offline ourselves, and wait (bounded) for it. The
+    // retained status says the bridge let go of acceld, not the last "connected".
+    acceld_up_ = false;
+    readings_flowing_ = false;
     outstanding_ = 0;
     int mid = 0;
+    if (mqtt_->publish(topics_.status, json_text(status_payload()), 1, true, &mid) == MOSQ_ERR_SUCCESS)
+        ++outstanding_;
     if (mqtt_->publish(topics_.availability, kOffline, 1, true, &mid) == MOSQ_ERR_SUCCESS) {
         ++outstanding_;
         const double end = mono_now() + 2.0;

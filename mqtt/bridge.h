@@ -63,6 +63,7 @@ private:
     void connect_acceld(double now);
     void acceld_lost(const std::string& why, double now);
     void handle_object(const nlohmann::json& j, double now);
+    void check_readings(double now);
     void handle_sample(const nlohmann::json& j, double now);
     void handle_status(const nlohmann::json& j);
     void enqueue_tilt(nlohmann::json payload);
@@ -72,6 +73,7 @@ private:
     void publish_status();
     nlohmann::json status_payload() const;
     bool fatal_loop_error(int rc);
+    std::string loop_error(int rc) const;
     void shutdown();
     void log(Priority p, const std::string& m) const;
     void notify(const std::string& s) const;
@@ -93,8 +95,11 @@ private:
     double broker_attempt_started_ = 0;
     double next_acceld_attempt_ = 0;
     bool acceld_up_ = false;
+    bool readings_flowing_ = false; // samples arrived within the last few seconds
+    double last_sample_at_ = 0;
+    double connected_at_ = 0;
+    int quick_losses_ = 0; // broker connections lost in a row before outliving the longest delay
     int outstanding_ = 0; // handed to libmosquitto, not yet written (QoS 0) or acknowledged (QoS 1)
-    std::string last_tls_error_;
     int exit_code_ = -1;
 
     std::string availability_sent_;

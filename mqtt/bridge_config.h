@@ -2,7 +2,9 @@
 // The settings of acceld-mqtt: /etc/acceld/mqtt.toml, each also a command-line flag.
 #pragma once
 
+#include <map>
 #include <string>
+#include <vector>
 
 #include "common/status.h"
 
@@ -20,7 +22,8 @@ struct BrokerAddress {
     bool tls = false;
 };
 
-// mqtt://HOST[:PORT] (1883) or mqtts://HOST[:PORT] (8883); IPv6 hosts in brackets.
+// mqtt://HOST[:PORT] (1883) or mqtts://HOST[:PORT] (8883); IPv6 hosts in brackets. A user name or
+// password in the URL is refused, and never repeated in the message.
 Result<BrokerAddress> parse_broker_url(const std::string& url);
 
 struct TlsSettings {
@@ -37,7 +40,12 @@ struct BrokerSettings {
     std::string username;
     std::string password_file; // the first line is the password; never the password itself in the config
     int keepalive_s = 30;
+    std::vector<std::string> warnings; // found by finish_broker_settings, for the log (a readable password)
 };
+
+// Where each key read from the settings file was: key -> "FILE:LINE", for the errors found after
+// loading. A command-line flag that overrides a key removes it.
+using SettingOrigins = std::map<std::string, std::string>;
 
 struct BridgeConfig {
     std::string socket = "/run/acceld/acceld.sock";
@@ -53,6 +61,7 @@ struct BridgeConfig {
     double reconnect_min_s = 1.0;
     double reconnect_max_s = 30.0;
     std::string log_level = "info";
+    SettingOrigins origin;
 };
 
 // Reads `path` over the defaults in `config`. A missing file is not an error when `required` is false.
@@ -61,12 +70,15 @@ Status load_bridge_config(const std::string& path, bool required, BridgeConfig& 
 // Fills the derived defaults (client id, prefix, broker address) and checks the whole; the error names
 // the setting.
 Status finish_bridge_config(BridgeConfig& config);
-Status finish_broker_settings(BrokerSettings& broker);
+Status finish_broker_settings(BrokerSettings& broker, const SettingOrigins* origin = nullptr);
 
 // The password from its file (first line, without the newline).
 Result<std::string> read_password_file(const std::string& path);
 
-// Topic names: no wildcards, no empty levels at the ends, no NUL.
+// Topic prefixes: UTF-8 without control characters, at most kMaxPrefixBytes, no wildcards, no empty
+// levels at the ends, and not starting with $ (the broker's own topics, $SYS and $share/..., which a
+// client does not publish to).
+inline constexpr size_t kMaxPrefixBytes = 256;
 bool valid_topic_prefix(const std::string& prefix);
 
 } // namespace acceld::mqtt

@@ -7,6 +7,9 @@
 #include <mutex>
 
 #include <mosquitto.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <sys/socket.h>
 
 namespace acceld::mqtt {
 namespace {
@@ -78,6 +81,7 @@ MqttClient::~MqttClient()
 
 Status MqttClient::connect()
 {
+    last_error_.clear();
     int rc;
     if (!started_) {
         rc = mosquitto_connect_async(
@@ -89,8 +93,11 @@ Status MqttClient::connect()
     if (rc == MOSQ_ERR_SUCCESS)
         return {};
     const int e = rc == MOSQ_ERR_ERRNO ? errno : EIO;
-    return Error(
-        e, "connecting to " + broker_.url + ": " + (rc == MOSQ_ERR_ERRNO ? std::strerror(e) : describe(rc)));
+    // A TLS failure says OpenSSL's reason ("unexpected eof while reading", "certificate verify failed").
+    const std::string why = rc == MOSQ_ERR_ERRNO     ? std::strerror(e)
+        : rc == MOSQ_ERR_TLS && !last_error_.empty() ? "TLS: " + last_error_
+                                                     : describe(rc);
+    return Error(e, "connecting to " + broker_.url + ": " + why);
 }
 
 void MqttClient::disconnect()
@@ -110,12 +117,39 @@ bool MqttClient::want_write() const
 
 int MqttClient::loop_read()
 {
-    return mosquitto_loop_read(mosq_, 16);
+    if (const int rc = check_socket(MOSQ_ERR_SUCCESS); rc != MOSQ_ERR_SUCCESS)
+        return rc;
+    return check_socket(mosquitto_loop_read(mosq_, 16));
 }
 
 int MqttClient::loop_write()
 {
-    return mosquitto_loop_write(mosq_, 16);
+    if (const int rc = check_socket(MOSQ_ERR_SUCCESS); rc != MOSQ_ERR_SUCCESS)
+        return rc;
+    return check_socket(mosquitto_loop_write(mosq_, 16));
+}
+
+// libmosquitto 2.0 takes SSL_ERROR_SYSCALL during the TLS handshake for "try again": a peer that
+// resets the handshake (or refuses the connection) leaves a dead socket that polls ready for ever, and
+// the loop spun a core until the keep-alive gave up. A TCP socket in the CLOSE state is a connection
+// gone, whatever the library says; asked before the library reads, the socket still holds its error
+// (ECONNREFUSED, ECONNRESET).
+int MqttClient::check_socket(int rc) const
+{
+    if (rc != MOSQ_ERR_SUCCESS)
+        return rc;
+    const int fd = mosquitto_socket(mosq_);
+    if (fd < 0)
+        return rc;
+    tcp_info ti {};
+    socklen_t len = sizeof ti;
+    if (::getsockopt(fd, IPPROTO_TCP, TCP_INFO, &ti, &len) != 0 || ti.tcpi_state != TCP_CLOSE)
+        return rc;
+    int err = 0;
+    len = sizeof err;
+    (void)::getsockopt(fd, SOL_SOCKET, SO_ERROR, &err, &len);
+    errno = err != 0 ? err : ECONNRESET;
+    return MOSQ_ERR_ERRNO;
 }
 
 int MqttClient::loop_misc()
@@ -138,7 +172,17 @@ std::string MqttClient::describe(int mosq_err)
 {
     if (mosq_err == MOSQ_ERR_ERRNO)
         return std::strerror(errno);
+    if (mosq_err == MOSQ_ERR_KEEPALIVE)
+        return "no answer from the broker within the keep-alive";
     return mosquitto_strerror(mosq_err);
+}
+
+bool MqttClient::is_permanent_tls_failure(const std::string& e)
+{
+    // OpenSSL's reasons: "certificate verify failed" (ours checking theirs, host name included),
+    // "sslv3 alert bad certificate", "tlsv13 alert certificate required", "tlsv1 alert unknown ca" (theirs
+    // refusing ours).
+    return e.find("certificate") != std::string::npos || e.find("unknown ca") != std::string::npos;
 }
 
 std::string MqttClient::describe_connack(int code)
@@ -186,6 +230,10 @@ void MqttClient::message_cb(struct mosquitto*, void* self, const struct mosquitt
 void MqttClient::log_cb(struct mosquitto*, void* self, int level, const char* text)
 {
     auto* c = static_cast<MqttClient*>(self);
+    // All of an attempt's error lines: OpenSSL's reason may not be the last of them.
+    if (level == MOSQ_LOG_ERR && text != nullptr && c->last_error_.size() < 1024
+        && c->last_error_.find(text) == std::string::npos)
+        c->last_error_ += (c->last_error_.empty() ? "" : "; ") + std::string(text);
     if (c->callbacks_.on_log && text != nullptr)
         c->callbacks_.on_log(level, text);
 }

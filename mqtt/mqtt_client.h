@@ -57,11 +57,19 @@ public:
     int publish(const std::string& topic, const std::string& payload, int qos, bool retain, int* mid);
     int subscribe(const std::string& pattern, int qos);
 
+    // The reason in words. A keep-alive timeout (which libmosquitto calls "Unknown error.") and a reset
+    // found by check_socket() say what happened.
     static std::string describe(int mosq_err);
     static std::string describe_connack(int code);
     // A CONNACK refusal or a loop error that retrying does not mend: bad credentials, a rejected
     // client id, a certificate that does not verify.
     static bool is_permanent_connack(int code);
+    // Whether a TLS failure (OpenSSL's text, as libmosquitto logs it) is one retrying does not mend: a
+    // certificate that fails verification, ours or the broker's. A broker closing during the handshake
+    // (at its max_connections, a load balancer without a backend, a plain listener) is not.
+    static bool is_permanent_tls_failure(const std::string& openssl_error);
+    // libmosquitto's error lines since connect() (OpenSSL's, for a TLS failure).
+    const std::string& last_error() const { return last_error_; }
 
 private:
     MqttClient() = default;
@@ -70,11 +78,13 @@ private:
     static void publish_cb(struct mosquitto*, void* self, int mid);
     static void message_cb(struct mosquitto*, void* self, const struct mosquitto_message* m);
     static void log_cb(struct mosquitto*, void* self, int level, const char* text);
+    int check_socket(int rc) const;
 
     struct mosquitto* mosq_ = nullptr;
     BrokerSettings broker_;
     Callbacks callbacks_;
     bool started_ = false;
+    std::string last_error_;
 };
 
 } // namespace acceld::mqtt

@@ -23,8 +23,8 @@ It publishes, under a prefix (default _acceld/<client-id>_):
 	the previous one, never a backlog. Not retained.
 
 *<prefix>/availability*
-	_online_ (retained) while connected to both acceld and the broker; _offline_ (retained) when acceld
-	is away, on a clean stop, and as the MQTT will, which the broker publishes when the board vanishes
+	_online_ (retained) while connected to both acceld and the broker and acceld's samples arrive;
+	_offline_ (retained) when acceld is away or sends no sample for 3 s, on a clean stop, and as the MQTT will, which the broker publishes when the board vanishes
 	(1.5 keep-alives after its last packet).
 
 *<prefix>/status*
@@ -56,10 +56,12 @@ Every option is also a key of the settings file (the key in parentheses); a flag
 	Default _mqtt://localhost:1883_.
 
 *--client-id* _ID_ (client_id)
-	MQTT client id and the board's name. Default: the host name.
+	MQTT client id and the board's name: at most 128 bytes of UTF-8, without / + #, spaces or control
+	characters. Default: the host name. Two boards with one id take the connection from each other;
+	the bridge says "client id in use?" and backs off.
 
 *--prefix* _TOPIC_ (prefix)
-	Topic prefix. Default _acceld/<client-id>_.
+	Topic prefix. Default _acceld/<client-id>_. At most 256 bytes of UTF-8; not starting with _$_.
 
 *--rate* _HZ_ (rate_hz)
 	Tilt messages per second. Default 1. Above acceld's rate every sample is published.
@@ -102,7 +104,8 @@ Every option is also a key of the settings file (the key in parentheses); a flag
 
 *78*
 	A bad setting, or a fault that retrying does not mend: the broker refused the user name or
-	password, refused the client id, or its certificate did not verify. The unit does not restart on it
+	password, refused the client id, or a certificate did not verify (any other TLS failure, such as a
+	broker closing during the handshake, is retried). The unit does not restart on it
 	(_RestartPreventExitStatus=64 78_).
 
 # FILES
