@@ -33,8 +33,9 @@ target_compile_definitions(mqtt_fixture PRIVATE
   MOSQUITTO_PASSWD_PATH="${MOSQUITTO_PASSWD}"
   OPENSSL_PATH="${OPENSSL}")
 add_dependencies(mqtt_fixture acceld-mqtt acceld)
-add_executable(mqtt_broker_tests broker_test.cpp fleet_test.cpp)
+add_executable(mqtt_broker_tests broker_test.cpp fleet_test.cpp hostile_broker_test.cpp)
 target_link_libraries(mqtt_broker_tests PRIVATE mqtt_fixture GTest::gtest_main)
+target_compile_definitions(mqtt_broker_tests PRIVATE ACCELD_MQTT_PATH="$<TARGET_FILE:acceld-mqtt>")
 gtest_discover_tests(mqtt_broker_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-Fleet.*"
                      PROPERTIES LABELS mqtt TIMEOUT 120)
 gtest_discover_tests(mqtt_broker_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Fleet.*"
