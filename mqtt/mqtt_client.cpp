@@ -148,7 +148,8 @@ int MqttClient::check_socket(int rc) const
     int err = 0;
     len = sizeof err;
     (void)::getsockopt(fd, SOL_SOCKET, SO_ERROR, &err, &len);
-    errno = err != 0 ? err : ECONNRESET;
+    // The library read the error first: a connection that never measured a round trip was refused.
+    errno = err != 0 ? err : ti.tcpi_rtt == 0 ? ECONNREFUSED : ECONNRESET;
     return MOSQ_ERR_ERRNO;
 }
 
