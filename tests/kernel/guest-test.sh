@@ -415,6 +415,13 @@ admin_may_reset() {
 }
 check "a member of acceld-admin may reset the calibration" admin_may_reset
 
+# --- Power loss: the state directory on ext4 over device-mapper, the power cut at every step of the
+# daemon's saves and accelctl's exports (tests/kernel/power-cut.sh). ---
+# shellcheck source=tests/kernel/power-cut.sh
+. /opt/acceld-test/power-cut.sh
+power_cut_test
+note "power cuts checked after $(elapsed) s"
+
 # --- The MQTT bridge, as a user sets it up (docs/MQTT.md), against a mosquitto of its own on the
 # guest's loopback with password authentication, the password given to the unit as a credential. The
 # guest has no network link: the bridge must start without waiting for one. ---

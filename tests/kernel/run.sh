@@ -7,12 +7,13 @@
 # built here).
 # usage: tests/kernel/run.sh [ACCELD_DEB]   (default: build it with packaging/build-deb.sh)
 # Prints the guest's "ok"/"not ok" lines and one "N passed, N failed" line; exits 1 on any failure.
-# Environment: KERNEL_TEST_WORK (default build-kernel/ in the checkout), KERNEL_TEST_TIMEOUT (s, 480).
+# Environment: KERNEL_TEST_WORK (default build-kernel/ in the checkout), KERNEL_TEST_TIMEOUT (s, 800),
+# POWER_CUT_* (passed to the guest: see tests/kernel/power-cut.sh).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 work=${KERNEL_TEST_WORK:-$repo/build-kernel}
-timeout_s=${KERNEL_TEST_TIMEOUT:-480}
+timeout_s=${KERNEL_TEST_TIMEOUT:-800}
 start=$(date +%s)
 # step NAME: marks the start of a phase; each phase's duration is summed up at the end.
 step_names=()
@@ -94,7 +95,7 @@ mirror=$(sed -n 's/^URIs: *\([^ ]*\).*/\1/p' /etc/apt/sources.list.d/debian.sour
 [ -n "$mirror" ] || die "no Debian mirror in the apt sources"
 deb_depends=$(dpkg-deb -f "$deb" Depends Recommends | tr ',|' '\n\n' | sed -e 's/(.*)//' -e 's/^[A-Za-z-]*: *//' \
   | awk 'NF { print $1 }' | sort -u | paste -sd, -)
-include="systemd,systemd-sysv,udev,kmod,i2c-tools,gpiod,procps,socat,jq,mosquitto,mosquitto-clients,${deb_depends}"
+include="systemd,systemd-sysv,udev,kmod,i2c-tools,gpiod,procps,socat,jq,mosquitto,mosquitto-clients,dmsetup,e2fsprogs,util-linux,${deb_depends}"
 # On tmpfs: dpkg syncs every file it unpacks, which costs minutes on a disk.
 mkdir -p rootfs
 $sudo mount -t tmpfs -o size=3G,mode=0755 acceld-test-rootfs rootfs
@@ -116,10 +117,14 @@ echo 'obj-m := irq_sim.o gpio-sim.o' >gpio-sim/Kbuild
 make -s -C "/usr/src/linux-headers-$kver" M="$work/gpio-sim" modules 2>&1 | grep -v 'Skipping BTF' || true
 [ -f gpio-sim/gpio-sim.ko ] && [ -f gpio-sim/irq_sim.ko ] || die "gpio-sim did not build"
 
-# --- The sensor player, static so that it needs nothing from the guest. ---
-step "sensor player"
+# --- The sensor player, static so that it needs nothing from the guest; the power-cut test's log
+# reader (static too) and its stepper, a preload library for the guest's own glibc (Debian 12's, as here). ---
+step "sensor player and power-cut tools"
 gcc -static -O2 -Wall -Wextra -Werror -o sensor_player "$here/sensor_player.c" -lm ||
   die "sensor_player did not build"
+gcc -static -O2 -Wall -Wextra -Werror -o log_replay "$here/log_replay.c" || die "log_replay did not build"
+gcc -shared -fPIC -O2 -Wall -Wextra -Werror -o save_stepper.so "$here/save_stepper.c" -ldl ||
+  die "save_stepper.so did not build"
 
 step "waiting for debootstrap"
 wait "$debootstrap_pid" || { tail -n 20 debootstrap.log; die "debootstrap failed"; }
@@ -141,7 +146,9 @@ ln -sf /dev/null rootfs/etc/systemd/system/apt-daily-upgrade.timer
 ln -sf /dev/null rootfs/etc/systemd/system/mosquitto.service
 mkdir -p rootfs/opt/acceld-test
 cp "$deb" rootfs/opt/acceld-test/acceld.deb
-cp "$here/guest-test.sh" sensor_player rootfs/opt/acceld-test/
+cp "$here/guest-test.sh" "$here/power-cut.sh" sensor_player log_replay save_stepper.so rootfs/opt/acceld-test/
+# The power-cut test's settings, from this environment into the guest's (tests/kernel/power-cut.sh).
+env | grep -E '^POWER_CUT_[A-Z]+=[0-9A-Za-z/._-]*$' >rootfs/opt/acceld-test/power-cut.env || true
 cp "$here/acceld-kernel-test.service" rootfs/etc/systemd/system/
 ln -sf ../acceld-kernel-test.service rootfs/etc/systemd/system/multi-user.target.wants/acceld-kernel-test.service
 
