@@ -19,6 +19,10 @@
 # pc_probe_NAME printing its value in one line, named in pc_subjects. Every subject is probed after
 # every operation and after every cut: a cut inside an operation must find each subject as it was
 # before the operation or after it, and as after it once the operation's last step had returned.
+#
+# Settings, from run.sh's environment: POWER_CUT_LIVE, the live cuts (8; the replayed ones are every disk
+# state of the recording, about 105); POWER_CUT_SEED (26), which draws them; POWER_CUT_KEEP, a directory
+# (in the guest) to keep the log, the images and the plan in.
 
 pc_root=/run/acceld-power # a tmpfs of its own: the images, the log, the stepper's log
 pc_fs=$pc_root/fs         # the file system under test; its state/ is bound on the state directory
@@ -503,7 +507,7 @@ pc_replay_whole() {
 }
 
 pc_replay_cuts() {
-    local end w k rule moment last_w=-1 state_why="" t0 t1 t2 t3 op hold
+    local end w k rule moment last_w=-1 state_why="" t0 t1 t2 t3 op hold t_replay=$SECONDS
     pc_socket=$pc_hand_socket
     # Held open, the device keeps its page cache across the unmounts: each replay then compares
     # and rewrites it in memory instead of reading the whole device again.
@@ -511,27 +515,28 @@ pc_replay_cuts() {
     while read -r end w k rule moment; do
         if [ "$w" != "$last_w" ]; then # a new disk state: replay it, mount it, start the daemon
             if [ "$last_w" != -1 ]; then
-                t0=$(date +%s%N)
+                t0=${EPOCHREALTIME/./}
                 pc_hand_stop KILL
                 umount "$pc_fs" || not_ok "could not unmount after the cut at $last_w writes"
-                pc_ms_stop=$((pc_ms_stop + ($(date +%s%N) - t0) / 1000000))
+                pc_ms_stop=$((pc_ms_stop + (${EPOCHREALTIME/./} - t0) / 1000))
             fi
             last_w=$w
             pc_cuts=$((pc_cuts + 1))
+            [ $((pc_cuts % 25)) -eq 0 ] && note "$pc_cuts disk states so far, $((SECONDS - t_replay)) s"
             pc_why=""
-            t0=$(date +%s%N)
+            t0=${EPOCHREALTIME/./}
             "$pc_tools/log_replay" replay "$pc_root/log.img" "$pc_root/base.img" "$pc_loop_check" "$end" ||
                 pc_why="the replay failed; "
-            t1=$(date +%s%N)
+            t1=${EPOCHREALTIME/./}
             if [ -z "$pc_why" ] && ! mount -t ext4 "$pc_loop_check" "$pc_fs"; then
                 pc_why="the file system did not mount: $(dmesg | tail -n 1); "
             fi
-            t2=$(date +%s%N)
+            t2=${EPOCHREALTIME/./}
             [ -z "$pc_why" ] && pc_start_after_cut
-            t3=$(date +%s%N)
-            pc_ms_replay=$((pc_ms_replay + (t1 - t0) / 1000000))
-            pc_ms_mount=$((pc_ms_mount + (t2 - t1) / 1000000))
-            pc_ms_start=$((pc_ms_start + (t3 - t2) / 1000000))
+            t3=${EPOCHREALTIME/./}
+            pc_ms_replay=$((pc_ms_replay + (t1 - t0) / 1000))
+            pc_ms_mount=$((pc_ms_mount + (t2 - t1) / 1000))
+            pc_ms_start=$((pc_ms_start + (t3 - t2) / 1000))
             state_why=$pc_why
         fi
         pc_why=$state_why

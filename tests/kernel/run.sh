@@ -4,16 +4,17 @@
 # on a debootstrap root filesystem with systemd as PID 1, with i2c-dev, i2c-stub and an out-of-tree
 # gpio-sim; installs the acceld .deb inside and runs tests/kernel/guest-test.sh there, which plays the
 # ADXL345 through the stub's registers and INT1 through a gpio-sim line (tests/kernel/sensor_player.c,
-# built here).
+# built here), and cuts the power at every step of the daemon's saves with the state directory on ext4 over
+# dm-log-writes and dm-flakey (tests/kernel/power-cut.sh; log_replay.c and save_stepper.c, built here).
 # usage: tests/kernel/run.sh [ACCELD_DEB]   (default: build it with packaging/build-deb.sh)
 # Prints the guest's "ok"/"not ok" lines and one "N passed, N failed" line; exits 1 on any failure.
-# Environment: KERNEL_TEST_WORK (default build-kernel/ in the checkout), KERNEL_TEST_TIMEOUT (s, 800),
+# Environment: KERNEL_TEST_WORK (default build-kernel/ in the checkout), KERNEL_TEST_TIMEOUT (s, 1320),
 # POWER_CUT_* (passed to the guest: see tests/kernel/power-cut.sh).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 work=${KERNEL_TEST_WORK:-$repo/build-kernel}
-timeout_s=${KERNEL_TEST_TIMEOUT:-800}
+timeout_s=${KERNEL_TEST_TIMEOUT:-1320}
 start=$(date +%s)
 # step NAME: marks the start of a phase; each phase's duration is summed up at the end.
 step_names=()
