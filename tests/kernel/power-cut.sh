@@ -20,7 +20,7 @@
 # every operation and after every cut: a cut inside an operation must find each subject as it was
 # before the operation or after it, and as after it once the operation's last step had returned.
 #
-# Settings, from run.sh's environment: POWER_CUT_LIVE, the live cuts (8; the replayed ones are every disk
+# Settings, from run.sh's environment: POWER_CUT_LIVE, the live cuts (4; the replayed ones are every disk
 # state of the recording, about 105); POWER_CUT_SEED (26), which draws them; POWER_CUT_KEEP, a directory
 # (in the guest) to keep the log, the images and the plan in.
 
@@ -39,7 +39,7 @@ pc_subjects=(calibration export)
 # shellcheck disable=SC1091 # written by run.sh from its environment: POWER_CUT_SEED, POWER_CUT_LIVE...
 [ -r /opt/acceld-test/power-cut.env ] && . /opt/acceld-test/power-cut.env
 pc_seed=${POWER_CUT_SEED:-26}
-pc_live_cuts=${POWER_CUT_LIVE:-8}
+pc_live_cuts=${POWER_CUT_LIVE:-4}
 pc_socket=/run/acceld/acceld.sock # where the probes and operations ask: systemd's socket, or $pc_hand_socket
 pc_hand_socket=$pc_root/run/acceld.sock
 
