@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The fleet view behind `accelctl fleet`: every board under a topic pattern, from its retained
 // availability and status and its latest tilt message. Pure: the caller feeds messages and the time.
+// Any client of the broker may publish on these topics: a message that is not what a bridge sends is
+// skipped (the board keeps what it showed) and counted, never taken in part or thrown about.
 #pragma once
 
 #include <cstdint>
@@ -34,11 +36,23 @@ public:
     static Result<FleetView> create(const std::string& pattern);
 
     std::vector<std::string> subscriptions() const;
-    // Takes one message; false when the topic is not a board's.
+    // The largest payload taken: a bridge's status is under 2 KB.
+    static constexpr size_t kMaxPayloadBytes = 64 * 1024;
+    // Columns of a board id in the table (the JSON has it whole).
+    static constexpr size_t kIdColumns = 40;
+
+    // Takes one message; false when the topic is not a board's, or when the message is skipped.
     bool update(const std::string& topic, const std::string& payload, double now);
 
+    // Messages on a board's topics that were skipped, and why the last one was ("" when none was).
+    uint64_t skipped() const { return skipped_; }
+    const std::string& last_skipped() const { return last_skipped_; }
+    // "skipped 3 messages; the last: "acceld/x/tilt": pitch is "x", not a number from -90 to 90", or "".
+    std::string skipped_summary() const;
+
     std::vector<BoardRow> rows() const;
-    // A table for the terminal: id, online, pitch, roll, |g|, calibrated, age of the last tilt.
+    // A table for the terminal: id, online, pitch, roll, |g|, calibrated, age of the last tilt; ids cut
+    // to kIdColumns with control characters shown as '?'; the skipped summary under it.
     std::string table(double now) const;
     // [{"id":...,"prefix":...,"online":true,"pitch":...,"roll":...,"g_norm":...,"calibrated":...,
     //   "seq":...,"time":...,"age_s":...,"status":{...}}, ...]
@@ -51,10 +65,14 @@ private:
     {
     }
     bool matches(const std::string& prefix) const;
+    // Why the message would be skipped, or "" when `b` took it.
+    std::string take(BoardRow& b, const std::string& leaf, const std::string& payload, double now) const;
 
     std::string pattern_;
     size_t fixed_; // characters of the pattern's leading levels without wildcards, with their '/'
     std::map<std::string, BoardRow> boards_;
+    uint64_t skipped_ = 0;
+    std::string last_skipped_;
 };
 
 } // namespace acceld::mqtt

@@ -6,6 +6,8 @@
 add_executable(mqtt_tests mqtt_unit_test.cpp)
 target_link_libraries(mqtt_tests PRIVATE acceld_mqtt GTest::gtest_main)
 gtest_discover_tests(mqtt_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS mqtt TIMEOUT 60)
+# The fleet view against hostile payloads.
+target_sources(mqtt_tests PRIVATE fleet_view_test.cpp)
 
 # The unit: systemd-analyze verify, and security at most 2.0.
 find_program(SYSTEMD_ANALYZE systemd-analyze)
