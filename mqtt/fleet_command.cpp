@@ -2,9 +2,13 @@
 // See fleet_command.h.
 #include "mqtt/fleet_command.h"
 
+#include <cerrno>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
+#include <limits>
 #include <memory>
 
 #include <mosquitto.h>
@@ -14,6 +18,7 @@
 
 #include "mqtt/fleet_view.h"
 #include "mqtt/mqtt_client.h"
+#include "mqtt/text.h"
 
 namespace acceld::mqtt {
 namespace {
@@ -26,6 +31,25 @@ double mono_now()
     timespec ts {};
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
+// A finite number from lo to hi. CLI11's Range lets NaN through (every comparison with NaN is false),
+// and `--wait nan` waited for ever: the rule of accelctl's other options (cli/option_checks.h), which
+// this library cannot link.
+CLI::Validator seconds_in(double lo, double hi)
+{
+    char range[64];
+    std::snprintf(range, sizeof range, "from %g to %g", lo, hi);
+    return CLI::Validator(
+        [lo, hi, r = std::string(range)](std::string& input) -> std::string {
+            char* end = nullptr;
+            const double v = input.empty() ? 0 : std::strtod(input.c_str(), &end);
+            if (!input.empty() && end == input.c_str() + input.size() && std::isfinite(v) && v >= lo
+                && v <= hi)
+                return {};
+            return "must be a number " + r + " (got " + printable(input, 40) + ")";
+        },
+        std::string("SECONDS ") + range);
 }
 
 } // namespace
@@ -42,12 +66,14 @@ int run_fleet(FleetOptions o)
         return kExitUsage;
     }
     int connack = -1;
+    double connected_at = -1;
     bool lost = false;
     MqttClient* raw = nullptr;
     MqttClient::Callbacks cb;
     cb.on_connect = [&](int code) {
         connack = code;
         if (code == 0) {
+            connected_at = mono_now();
             for (const auto& s : view->subscriptions())
                 raw->subscribe(s, 0);
         }
@@ -78,10 +104,15 @@ int run_fleet(FleetOptions o)
     const bool live = !o.json && !o.once;
     const bool tty = ::isatty(STDOUT_FILENO) == 1;
     const double start = mono_now();
-    double next_draw = start + (live ? std::min(o.wait_s, 0.5) : o.wait_s);
+    // Nothing is drawn before the broker has accepted the connection (a fleet that is not there is not
+    // an empty one); the gathering time starts then, when the retained topics come.
+    constexpr double kNever = std::numeric_limits<double>::infinity();
+    double next_draw = kNever;
     int rc = 0;
     for (;;) {
         const double now = mono_now();
+        if (connected_at >= 0 && next_draw == kNever)
+            next_draw = connected_at + (live ? std::min(o.wait_s, 0.5) : o.wait_s);
         if (connack > 0) {
             std::fprintf(stderr, "accelctl fleet: the broker refused the connection: %s\n",
                 MqttClient::describe_connack(connack).c_str());
@@ -93,14 +124,19 @@ int run_fleet(FleetOptions o)
             rc = kExitUnavailable;
             break;
         }
-        if (connack < 0 && now - start > o.broker.keepalive_s) {
-            std::fprintf(stderr, "accelctl fleet: no answer from %s\n", o.broker.url.c_str());
+        if (connack < 0 && now - start > o.connect_timeout_s) {
+            std::fprintf(stderr,
+                "accelctl fleet: no answer from %s within %g s: the broker cannot be reached\n",
+                o.broker.url.c_str(), o.connect_timeout_s);
             rc = kExitUnavailable;
             break;
         }
         if (now >= next_draw) {
             if (o.json) {
-                std::printf("%s\n", view->to_json(now).dump(2).c_str());
+                std::printf("%s\n",
+                    view->to_json(now).dump(2, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+                if (view->skipped() > 0)
+                    std::fprintf(stderr, "accelctl fleet: %s\n", view->skipped_summary().c_str());
                 break;
             }
             const std::string t = view->table(now);
@@ -115,7 +151,8 @@ int run_fleet(FleetOptions o)
         const int fd = raw->fd();
         pollfd p[2] = { { sfd, POLLIN, 0 },
             { fd, static_cast<short>(POLLIN | (raw->want_write() ? POLLOUT : 0)), 0 } };
-        const int timeout = static_cast<int>(std::max(0.0, std::min(next_draw - now, 1.0)) * 1000) + 1;
+        const double until = connack < 0 ? start + o.connect_timeout_s : next_draw;
+        const int timeout = static_cast<int>(std::max(0.0, std::min(until - now, 1.0)) * 1000) + 1;
         if (::poll(p, 2, timeout) < 0 && errno != EINTR)
             break;
         if (p[0].revents & POLLIN) {
@@ -141,6 +178,15 @@ int run_fleet(FleetOptions o)
         }
         if (r != MOSQ_ERR_SUCCESS)
             lost = true;
+        // A TLS peer that resets the handshake: libmosquitto reports success while every write fails,
+        // and poll() returns at once for as long as one waits (about 9,700 times a second).
+        if (connack < 0 && (p[1].revents & POLLHUP)) {
+            std::fprintf(stderr,
+                "accelctl fleet: %s closed the connection before answering: the broker cannot be reached\n",
+                o.broker.url.c_str());
+            rc = kExitUnavailable;
+            break;
+        }
     }
     raw->disconnect();
     if (sfd >= 0)
@@ -157,8 +203,12 @@ void add_fleet_command(CLI::App& app, int& exit_code)
     fleet->add_option("--prefix", o->pattern, "the boards' prefixes, + for any level (default acceld/+)");
     fleet->add_flag("--json", o->json, "print the boards as JSON once and exit");
     fleet->add_flag("--once", o->once, "print the table once and exit");
-    fleet->add_option("--wait", o->wait_s, "seconds to gather before printing (default 2)")
-        ->check(CLI::Range(0.0, 3600.0));
+    fleet->add_option("--wait", o->wait_s, "seconds to gather once connected, before printing (default 2)")
+        ->check(seconds_in(0.0, 3600.0));
+    fleet
+        ->add_option("--connect-timeout", o->connect_timeout_s,
+            "seconds to wait for the broker to accept the connection (default 10)")
+        ->check(seconds_in(0.1, 3600.0));
     fleet->add_option("--ca-file", o->broker.tls.ca_file, "CA certificate(s) that verify the broker");
     fleet->add_option("--cert-file", o->broker.tls.cert_file, "client certificate");
     fleet->add_option("--key-file", o->broker.tls.key_file, "client certificate's key");

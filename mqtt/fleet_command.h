@@ -15,7 +15,8 @@ struct FleetOptions {
     std::string pattern = "acceld/+";
     bool json = false; // print one JSON array after `wait_s` and exit
     bool once = false; // print one table after `wait_s` and exit
-    double wait_s = 2.0; // time to gather the retained topics and a tilt from each board
+    double wait_s = 2.0; // time to gather the retained topics and a tilt from each board, once connected
+    double connect_timeout_s = 10.0; // a broker that has not accepted the connection by then is unreachable
     double refresh_s = 1.0; // live table refresh
 };
 
