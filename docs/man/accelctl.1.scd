@@ -197,12 +197,20 @@ opens the sensor's I2C bus directly, and *fit* calibrates from a recording file.
 		The boards' topic prefixes, *+* for any one level (default *acceld/+*).
 
 	*--once*, *--json*
-		Gather for *--wait* seconds (default 2), print the table (or a JSON array) once and exit.
+		Gather for *--wait* seconds (default 2, from 0 to 3600) once the broker has accepted the
+		connection, print the table (or a JSON array) once and exit.
+
+	*--connect-timeout* _SECONDS_
+		How long the broker may take to accept the connection (default 10, from 0.1 to 3600); then it
+		is unreachable (exit status 69), and nothing is printed.
 
 	*--ca-file*, *--cert-file*, *--key-file*, *--username*, *--password-file*
 		TLS and authentication at the broker, as for *acceld-mqtt*(1).
 
-	Exit status 69 when the broker cannot be reached, 77 when it refuses the credentials.
+	Messages on a board's topics that no bridge sends (a field of the wrong type, text that is not
+	JSON, more than 64 KiB) are skipped whole and counted under the table (on standard error with
+	*--json*); board ids are cut to 40 columns in the table. Exit status 69 when the broker cannot
+	be reached, 77 when it refuses the credentials.
 
 # EXIT STATUS
 
