@@ -156,6 +156,11 @@ int run_fleet(FleetOptions o)
         if (::poll(p, 2, timeout) < 0 && errno != EINTR)
             break;
         if (p[0].revents & POLLIN) {
+            // Taken from the signalfd: left pending, it would kill the process when the mask is restored
+            // (Ctrl-C or SIGTERM ended the live view with 130 or 143, not 0).
+            signalfd_siginfo si {};
+            const ssize_t n = ::read(sfd, &si, sizeof si);
+            (void)n;
             rc = 0;
             break;
         }
