@@ -37,6 +37,10 @@ target_compile_definitions(mqtt_fixture PRIVATE
 add_dependencies(mqtt_fixture acceld-mqtt acceld)
 add_executable(mqtt_broker_tests broker_test.cpp fleet_test.cpp)
 target_link_libraries(mqtt_broker_tests PRIVATE mqtt_fixture GTest::gtest_main)
+# The fleet view's hostile cases run accelctl itself for the live view.
+target_sources(mqtt_broker_tests PRIVATE fleet_command_test.cpp)
+target_compile_definitions(mqtt_broker_tests PRIVATE ACCELCTL_PATH="$<TARGET_FILE:accelctl>")
+add_dependencies(mqtt_broker_tests accelctl)
 gtest_discover_tests(mqtt_broker_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-Fleet.*"
                      PROPERTIES LABELS mqtt TIMEOUT 120)
 gtest_discover_tests(mqtt_broker_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Fleet.*"

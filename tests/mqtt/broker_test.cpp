@@ -212,24 +212,6 @@ TEST(Bridge, UntrustedBrokerCertificateIsAConfigurationExit)
     EXPECT_NE(log.find("<3>TLS with " + broker.url() + " failed"), std::string::npos) << log;
 }
 
-// `accelctl fleet`'s view, run in this process with its standard output in a file.
-std::string run_fleet_captured(const FleetOptions& o, int& rc)
-{
-    char path[] = "/tmp/acceld-fleet-out-XXXXXX";
-    const int fd = ::mkstemp(path);
-    std::fflush(stdout);
-    const int saved = ::dup(STDOUT_FILENO);
-    ::dup2(fd, STDOUT_FILENO);
-    rc = run_fleet(o);
-    std::fflush(stdout);
-    ::dup2(saved, STDOUT_FILENO);
-    ::close(saved);
-    ::close(fd);
-    std::string out = hardening::read_file(path);
-    ::unlink(path);
-    return out;
-}
-
 TEST(FleetCommand, ShowsEveryBoardFromTheBroker)
 {
     TempDir dir("mqtt-fleet-view");

@@ -412,4 +412,58 @@ bool Board::start_bridge(std::string& error)
     return true;
 }
 
+
+// ----- The fleet view, and one-off messages --------------------------------------------------------
+
+std::string run_fleet_captured(const FleetOptions& o, int& rc, std::string* err)
+{
+    char out_path[] = "/tmp/acceld-fleet-out-XXXXXX";
+    char err_path[] = "/tmp/acceld-fleet-err-XXXXXX";
+    const int out_fd = ::mkstemp(out_path);
+    const int err_fd = ::mkstemp(err_path);
+    std::fflush(stdout);
+    std::fflush(stderr);
+    const int saved_out = ::dup(STDOUT_FILENO);
+    const int saved_err = ::dup(STDERR_FILENO);
+    ::dup2(out_fd, STDOUT_FILENO);
+    if (err != nullptr)
+        ::dup2(err_fd, STDERR_FILENO);
+    rc = run_fleet(o);
+    std::fflush(stdout);
+    std::fflush(stderr);
+    ::dup2(saved_out, STDOUT_FILENO);
+    ::dup2(saved_err, STDERR_FILENO);
+    ::close(saved_out);
+    ::close(saved_err);
+    ::close(out_fd);
+    ::close(err_fd);
+    std::string out = hardening::read_file(out_path);
+    if (err != nullptr)
+        *err = hardening::read_file(err_path);
+    ::unlink(out_path);
+    ::unlink(err_path);
+    return out;
+}
+
+bool publish(int port, const std::string& topic, const std::string& payload, bool retain)
+{
+    static std::once_flag once;
+    std::call_once(once, [] { mosquitto_lib_init(); });
+    struct mosquitto* m = mosquitto_new(nullptr, true, nullptr);
+    bool acked = false;
+    mosquitto_user_data_set(m, &acked);
+    mosquitto_publish_callback_set(
+        m, [](struct mosquitto*, void* flag, int) { *static_cast<bool*>(flag) = true; });
+    bool ok = mosquitto_connect(m, "127.0.0.1", port, 10) == MOSQ_ERR_SUCCESS
+        && mosquitto_publish(
+               m, nullptr, topic.c_str(), static_cast<int>(payload.size()), payload.data(), 1, retain)
+            == MOSQ_ERR_SUCCESS;
+    const double deadline = mono_now() + 5;
+    while (ok && !acked && mono_now() < deadline)
+        ok = mosquitto_loop(m, 100, 1) == MOSQ_ERR_SUCCESS;
+    mosquitto_disconnect(m);
+    mosquitto_destroy(m);
+    return ok && acked;
+}
+
 } // namespace acceld::mqtt::test

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <sys/types.h>
 
+#include "mqtt/fleet_command.h"
 #include "tests/hardening/daemon_harness.h"
 
 struct mosquitto;
@@ -143,5 +144,12 @@ private:
     hardening::Daemon daemon_;
     Process bridge_;
 };
+
+// `accelctl fleet`'s view, run in this process with its standard output (and, given `err`, its standard
+// error) in a file.
+std::string run_fleet_captured(const FleetOptions& o, int& rc, std::string* err = nullptr);
+
+// Publishes one message (QoS 1, retained or not) on the broker at `port` and waits for its PUBACK.
+bool publish(int port, const std::string& topic, const std::string& payload, bool retain);
 
 } // namespace acceld::mqtt::test
