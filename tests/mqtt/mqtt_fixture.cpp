@@ -412,7 +412,6 @@ bool Board::start_bridge(std::string& error)
     return true;
 }
 
-
 // ----- The fleet view, and one-off messages --------------------------------------------------------
 
 std::string run_fleet_captured(const FleetOptions& o, int& rc, std::string* err)
