@@ -6,6 +6,8 @@
 add_executable(mqtt_tests mqtt_unit_test.cpp hostile_unit_test.cpp)
 target_link_libraries(mqtt_tests PRIVATE acceld_mqtt GTest::gtest_main)
 gtest_discover_tests(mqtt_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS mqtt TIMEOUT 60)
+# The fleet view against hostile payloads.
+target_sources(mqtt_tests PRIVATE fleet_view_test.cpp)
 
 # The unit: systemd-analyze verify, and security at most 2.0.
 find_program(SYSTEMD_ANALYZE systemd-analyze)
@@ -36,6 +38,10 @@ add_dependencies(mqtt_fixture acceld-mqtt acceld)
 add_executable(mqtt_broker_tests broker_test.cpp fleet_test.cpp hostile_broker_test.cpp)
 target_link_libraries(mqtt_broker_tests PRIVATE mqtt_fixture GTest::gtest_main)
 target_compile_definitions(mqtt_broker_tests PRIVATE ACCELD_MQTT_PATH="$<TARGET_FILE:acceld-mqtt>")
+# The fleet view's hostile cases run accelctl itself for the live view.
+target_sources(mqtt_broker_tests PRIVATE fleet_command_test.cpp)
+target_compile_definitions(mqtt_broker_tests PRIVATE ACCELCTL_PATH="$<TARGET_FILE:accelctl>")
+add_dependencies(mqtt_broker_tests accelctl)
 gtest_discover_tests(mqtt_broker_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-Fleet.*"
                      PROPERTIES LABELS mqtt TIMEOUT 120)
 gtest_discover_tests(mqtt_broker_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Fleet.*"
