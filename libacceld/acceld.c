@@ -18,69 +18,28 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "client.h"
 #include "line_parser.h"
-
-#define ACCELD_EXPORT __attribute__((visibility("default")))
 
 _Static_assert(sizeof(struct acceld_sample) == 224, "struct acceld_sample is part of the ABI");
 
-enum {
-    kLineMax = 64 * 1024, // the longest line the daemon sends (STATUS) is a few KiB
-    kQueueCapacity = 256, // samples kept while a request waits: seconds of a 40 Hz stream
-    kOpenTimeoutMs = 10000,
-    kWatchTimeoutMs = 5000,
-    // A person may take minutes over a pose and the daemon says nothing meanwhile: after this silence
-    // the library asks `status`, and waits on for as long as the daemon answers within kAliveTimeoutMs.
-    kCalibrationSilenceMs = 5000,
-    kAliveTimeoutMs = 5000,
-    kCancelTimeoutMs = 10000,
-    kRetryMs = 100,
-};
-
 static const char kDefaultSocket[] = "/run/acceld/acceld.sock";
-
-struct acceld_client {
-    int fd;
-    char* path;
-    locale_t c_locale;
-    // Received bytes: [start, len) not yet taken; a line is cut in place at its newline.
-    char* in;
-    size_t start, len;
-    int discarding; // inside a line longer than the buffer, until its newline
-    int peer_closed; // the daemon closed its end (the buffer may still hold whole lines)
-    int broken; // this side gave up on the connection (a request timed out): reconnect before the next
-    int watching;
-    double watch_rate;
-    unsigned watch_flags;
-    int have_seq;
-    uint64_t last_seq; // the last sample acceld_next() delivered: it delivers only newer ones
-    struct acceld_sample* queue;
-    size_t queue_head, queue_len;
-    uint64_t queue_lost; // queued samples given up for newer ones, told in the next one's `dropped`
-    struct acceld_line line; // the line just parsed
-    char* reply; // the last reply handed out (status, request, calibration)
-    size_t reply_cap;
-    char release[32];
-    int proto_major, proto_minor;
-    char message[1024]; // the last ERROR's message
-    char progress_state[32], progress_instruction[512], progress_message[1024];
-};
 
 // ----- time -------------------------------------------------------------------------------------
 
-static int64_t now_ms(void)
+int64_t now_ms(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
 }
 
-static int64_t deadline_after(int timeout_ms)
+int64_t deadline_after(int timeout_ms)
 {
     return timeout_ms < 0 ? INT64_MAX : now_ms() + timeout_ms;
 }
 
-static int remaining_ms(int64_t deadline)
+int remaining_ms(int64_t deadline)
 {
     if (deadline == INT64_MAX)
         return -1;
@@ -201,7 +160,7 @@ static int fill(struct acceld_client* c, int64_t deadline)
 
 // The next line, parsed into c->line: 0, or -EPROTO (a line that is not a JSON object; skipped),
 // -ECONNRESET when the daemon closed the connection and no whole line is left, -ETIMEDOUT, -EINTR.
-static int next_line(struct acceld_client* c, int64_t deadline, char** text, size_t* n)
+int next_line(struct acceld_client* c, int64_t deadline, char** text, size_t* n)
 {
     for (;;) {
         const int t = take_line(c, text, n);
@@ -217,19 +176,19 @@ static int next_line(struct acceld_client* c, int64_t deadline, char** text, siz
     }
 }
 
-static int is_class(const struct acceld_client* c, const char* cls)
+int is_class(const struct acceld_client* c, const char* cls)
 {
     return strcmp(c->line.cls, cls) == 0;
 }
 
 // An ERROR line's code as a return value, its message kept for acceld_error_message().
-static int daemon_error(struct acceld_client* c)
+int daemon_error(struct acceld_client* c)
 {
     acceld_line_string(c->line.message, c->message, sizeof c->message);
     return acceld_line_error_code(c->line.code);
 }
 
-static int keep_reply(struct acceld_client* c, const char* text, size_t n, const char** out)
+int keep_reply(struct acceld_client* c, const char* text, size_t n, const char** out)
 {
     if (n + 1 > c->reply_cap) {
         char* bigger = realloc(c->reply, n + 1);
@@ -248,7 +207,7 @@ static int keep_reply(struct acceld_client* c, const char* text, size_t n, const
 // ----- the sample queue -------------------------------------------------------------------------
 
 // Keeps the SAMPLE just parsed for acceld_next(); the oldest gives way when the queue is full.
-static void queue_sample(struct acceld_client* c)
+void queue_sample(struct acceld_client* c)
 {
     struct acceld_sample s;
     if (acceld_line_sample(&c->line, &s) != 0)
@@ -295,7 +254,7 @@ static void disconnect(struct acceld_client* c)
     c->broken = 0;
 }
 
-static int send_all(struct acceld_client* c, const char* data, size_t n, int64_t deadline)
+int send_all(struct acceld_client* c, const char* data, size_t n, int64_t deadline)
 {
     while (n > 0) {
         const ssize_t sent = send(c->fd, data, n, MSG_NOSIGNAL | MSG_DONTWAIT);
@@ -441,8 +400,7 @@ ACCELD_EXPORT void acceld_protocol_version(const struct acceld_client* client, i
 // ----- requests ---------------------------------------------------------------------------------
 
 // Formats a request in the "C" locale (a decimal point, whatever the program's LC_NUMERIC).
-__attribute__((format(printf, 4, 5))) static int format_request(
-    struct acceld_client* c, char* buf, size_t cap, const char* fmt, ...)
+int format_request(struct acceld_client* c, char* buf, size_t cap, const char* fmt, ...)
 {
     const locale_t previous = uselocale(c->c_locale);
     va_list args;
@@ -487,7 +445,7 @@ static int ensure_connected(struct acceld_client* c)
 // not a sample of the watch) or an ERROR, left parsed in c->line with its text in *text. Samples of the
 // watch that arrive meanwhile are queued. A request whose answer does not come in time leaves the
 // connection out of step: it is made again before the next request.
-static int transact(struct acceld_client* c, const char* request, size_t n, const char* want, int timeout_ms,
+int transact(struct acceld_client* c, const char* request, size_t n, const char* want, int timeout_ms,
     char** text, size_t* len)
 {
     const int64_t deadline = deadline_after(timeout_ms);
@@ -676,189 +634,5 @@ ACCELD_EXPORT int acceld_reconnect(struct acceld_client* client, int timeout_ms)
             return r;
         const int wait = remaining_ms(deadline);
         poll(NULL, 0, wait < 0 || wait > kRetryMs ? kRetryMs : wait);
-    }
-}
-
-// ----- calibration ------------------------------------------------------------------------------
-
-// Appends `s` as a JSON string (quoted and escaped) to buf at *w; -EINVAL when it does not fit.
-static int append_json_string(char* buf, size_t cap, size_t* w, const char* s)
-{
-    if (*w + 1 >= cap)
-        return -EINVAL;
-    buf[(*w)++] = '"';
-    for (const unsigned char* p = (const unsigned char*)s; *p; ++p) {
-        char esc[8];
-        size_t n = 0;
-        if (*p == '"' || *p == '\\') {
-            esc[n++] = '\\';
-            esc[n++] = (char)*p;
-        } else if (*p < 0x20) {
-            n = (size_t)snprintf(esc, sizeof esc, "\\u%04x", *p);
-        } else {
-            esc[n++] = (char)*p;
-        }
-        if (*w + n + 1 >= cap)
-            return -EINVAL;
-        memcpy(buf + *w, esc, n);
-        *w += n;
-    }
-    buf[(*w)++] = '"';
-    return 0;
-}
-
-static int calibrate_request(
-    struct acceld_client* c, const struct acceld_calibrate_options* o, char* buf, size_t cap)
-{
-    int n = format_request(c, buf, cap, "{\"cmd\":\"calibrate\"");
-    if (n < 0)
-        return n;
-    size_t w = (size_t)n;
-    if (o) {
-        // A caller built against a later header may set fields this library does not know: refuse
-        // those rather than ignore them.
-        const size_t known = sizeof *o;
-        if (o->size < offsetof(struct acceld_calibrate_options, dry_run) + sizeof o->dry_run)
-            return -EINVAL;
-        if (o->size > known) {
-            const unsigned char* extra = (const unsigned char*)o + known;
-            for (size_t i = 0; i < o->size - known; ++i)
-                if (extra[i])
-                    return -E2BIG;
-        }
-        if (o->method && *o->method) {
-            if ((n = format_request(c, buf + w, cap - w, ",\"method\":")) < 0)
-                return n;
-            w += (size_t)n;
-            if ((n = append_json_string(buf, cap, &w, o->method)) < 0)
-                return n;
-        }
-        if (!isfinite(o->duration_s) || o->duration_s < 0)
-            return -EINVAL;
-        if ((n = format_request(c, buf + w, cap - w, "%s%s", o->free_mode ? ",\"free\":true" : "",
-                 o->dry_run ? ",\"dry_run\":true" : ""))
-            < 0)
-            return n;
-        w += (size_t)n;
-        if (o->poses && (n = format_request(c, buf + w, cap - w, ",\"poses\":%u", o->poses)) < 0)
-            return n;
-        w += o->poses ? (size_t)n : 0;
-        if (o->duration_s > 0
-            && (n = format_request(c, buf + w, cap - w, ",\"duration\":%.17g", o->duration_s)) < 0)
-            return n;
-        w += o->duration_s > 0 ? (size_t)n : 0;
-    }
-    if (w + 2 > cap)
-        return -EINVAL;
-    buf[w++] = '}';
-    buf[w] = '\0';
-    return (int)w;
-}
-
-// Sends calibrate_cancel once; the daemon confirms with a PROGRESS "cancelled".
-static int cancel_calibration(struct acceld_client* c, int* cancel_sent)
-{
-    static const char cancel[] = "{\"cmd\":\"calibrate_cancel\"}\n";
-    if (*cancel_sent)
-        return 0;
-    *cancel_sent = 1;
-    const int r = send_all(c, cancel, sizeof cancel - 1, deadline_after(kCancelTimeoutMs));
-    if (r != 0)
-        c->broken = 1;
-    return r;
-}
-
-ACCELD_EXPORT int acceld_calibrate(struct acceld_client* client,
-    const struct acceld_calibrate_options* options, acceld_progress_fn progress, void* user,
-    const char** calibration_json)
-{
-    if (!client)
-        return -EINVAL;
-    struct acceld_client* c = client;
-    char request[512];
-    const int n = calibrate_request(c, options, request, sizeof request);
-    if (n < 0)
-        return n;
-    char* text;
-    size_t len;
-    // The first answer: a PROGRESS (the session started) or an ERROR (busy, permission, bad_request);
-    // the loop below takes whichever object comes first.
-    int r = transact(c, request, (size_t)n, NULL, kAliveTimeoutMs, &text, &len);
-    if (r != 0)
-        return r;
-    int cancel_sent = 0;
-    int have_progress = 0;
-    int asked_alive = 0;
-    struct acceld_progress p = { 0 };
-    int64_t deadline = deadline_after(kCalibrationSilenceMs);
-    for (;;) {
-        if (r == -ETIMEDOUT && !cancel_sent && !asked_alive) {
-            // Silent: waiting for the person, or gone? The session's end would come on this
-            // connection, so a daemon that answers is one whose session still runs.
-            static const char status[] = "{\"cmd\":\"status\"}\n";
-            if ((r = send_all(c, status, sizeof status - 1, deadline_after(kAliveTimeoutMs))) != 0) {
-                c->broken = 1;
-                return r;
-            }
-            asked_alive = 1;
-            deadline = deadline_after(kAliveTimeoutMs);
-            do
-                r = next_line(c, deadline, &text, &len);
-            while (r == -EPROTO);
-            continue;
-        }
-        if (r == 0 && asked_alive && is_class(c, "STATUS")) {
-            asked_alive = 0;
-            deadline = deadline_after(kCalibrationSilenceMs);
-            do
-                r = next_line(c, deadline, &text, &len);
-            while (r == -EPROTO);
-            continue;
-        }
-        if (r == -EINTR) {
-            // A signal: the callback is asked again with the last PROGRESS, so that one that checks a
-            // flag set by a signal handler can cancel at once.
-            if (progress && have_progress && progress(&p, user) != 0
-                && (r = cancel_calibration(c, &cancel_sent)) != 0)
-                return r;
-        } else if (r != 0) {
-            if (r != -ECONNRESET)
-                c->broken = 1; // the session may still run on the daemon; this connection is out of step
-            return r;
-        } else if (is_class(c, "CALIBRATION")) {
-            return keep_reply(c, text, len, calibration_json) < 0 ? -ENOMEM : 0;
-        } else if (is_class(c, "ERROR")) {
-            r = daemon_error(c);
-            if (!(cancel_sent && r == ACCELD_E_UNAVAILABLE))
-                return r;
-            // The cancel came after the session's end: its CALIBRATION is on its way.
-        } else if (is_class(c, "PROGRESS")) {
-            acceld_line_string(c->line.state, c->progress_state, sizeof c->progress_state);
-            if (strcmp(c->progress_state, "cancelled") == 0)
-                return -ECANCELED;
-            acceld_line_string(c->line.instruction, c->progress_instruction, sizeof c->progress_instruction);
-            acceld_line_string(c->line.message, c->progress_message, sizeof c->progress_message);
-            const struct acceld_line* l = &c->line;
-            p.state = c->progress_state;
-            p.instruction = c->progress_instruction;
-            p.message = c->progress_message;
-            p.pose = (l->ok & ACCELD_KEY_POSE) && l->pose > 0 && l->pose < 1000 ? (int)l->pose : 0;
-            p.poses = (l->ok & ACCELD_KEY_POSES) && l->poses > 0 && l->poses < 1000 ? (int)l->poses : 0;
-            p.fraction = (l->ok & ACCELD_KEY_FRACTION) ? l->fraction : 0;
-            p.json = text;
-            have_progress = 1;
-            if (progress && progress(&p, user) != 0 && (r = cancel_calibration(c, &cancel_sent)) != 0)
-                return r;
-            p.json = ""; // the line's text is gone once the next is read
-        } else if (is_class(c, "SAMPLE") && c->watching) {
-            queue_sample(c);
-        }
-        if (!cancel_sent)
-            deadline = deadline_after(kCalibrationSilenceMs); // the daemon is still talking
-        else if (deadline > now_ms() + kCancelTimeoutMs)
-            deadline = deadline_after(kCancelTimeoutMs);
-        do
-            r = next_line(c, deadline, &text, &len);
-        while (r == -EPROTO);
     }
 }
