@@ -72,7 +72,7 @@ int main(int argc, char** argv)
     bool show_version = false;
     app.add_option("--config", config_path, "configuration file")->capture_default_str();
     app.add_option("--simulate", simulate,
-           "run on the simulated ADXL345; SCENARIO is level (default), poses, sweep or tumble")
+           "run on the simulated ADXL345; SCENARIO is level (default), poses, sweep, tumble or tilt")
         ->expected(0, 1)
         ->default_str("level");
     app.add_option(

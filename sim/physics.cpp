@@ -284,6 +284,73 @@ bool Tumble::is_static(int64_t) const
     return rate_rad_s_.norm() < 1e-12;
 }
 
+// --- SlowTilt -----------------------------------------------------------------------------------
+
+SlowTilt::SlowTilt(Options options)
+    : options_(options)
+{
+    options_.peak_deg = std::clamp(options_.peak_deg, -90.0, 90.0);
+    options_.rate_deg_s = std::max(std::abs(options_.rate_deg_s), 1e-6);
+    options_.level_s = std::max(0.0, options_.level_s);
+    options_.peak_s = std::max(0.0, options_.peak_s);
+}
+
+double SlowTilt::period_s() const
+{
+    return options_.level_s + options_.peak_s + 2 * std::abs(options_.peak_deg) / options_.rate_deg_s;
+}
+
+double SlowTilt::angle_deg(int64_t t_ns) const
+{
+    const double ramp_s = std::abs(options_.peak_deg) / options_.rate_deg_s;
+    double t = seconds_of(t_ns);
+    if (options_.loop)
+        t = std::fmod(std::max(t, 0.0), period_s());
+    const double sign = options_.peak_deg < 0 ? -1.0 : 1.0;
+    if (t < options_.level_s)
+        return 0.0;
+    t -= options_.level_s;
+    if (t < ramp_s)
+        return sign * options_.rate_deg_s * t;
+    t -= ramp_s;
+    if (t < options_.peak_s || !options_.loop)
+        return options_.peak_deg;
+    t -= options_.peak_s;
+    if (t < ramp_s)
+        return options_.peak_deg - sign * options_.rate_deg_s * t;
+    return 0.0;
+}
+
+double SlowTilt::up_crossing_s(double deg) const
+{
+    return options_.level_s + std::abs(deg) / options_.rate_deg_s;
+}
+
+double SlowTilt::down_crossing_s(double deg) const
+{
+    const double ramp_s = std::abs(options_.peak_deg) / options_.rate_deg_s;
+    return options_.level_s + ramp_s + options_.peak_s
+        + (std::abs(options_.peak_deg) - std::abs(deg)) / options_.rate_deg_s;
+}
+
+Eigen::Vector3d SlowTilt::specific_force_g(int64_t t_ns) const
+{
+    const double a = angle_deg(t_ns);
+    return options_.roll ? pose_attitude(0.0, a) : pose_attitude(a, 0.0);
+}
+
+bool SlowTilt::is_static(int64_t t_ns) const
+{
+    const double ramp_s = std::abs(options_.peak_deg) / options_.rate_deg_s;
+    double t = seconds_of(t_ns);
+    if (options_.loop)
+        t = std::fmod(std::max(t, 0.0), period_s());
+    const double up_end = options_.level_s + ramp_s;
+    const double down_start = up_end + options_.peak_s;
+    return t < options_.level_s || (t >= up_end && (t < down_start || !options_.loop))
+        || t >= down_start + ramp_s;
+}
+
 // --- Replay -------------------------------------------------------------------------------------
 
 Replay::Replay(std::vector<ReplayPoint> points, double lsb_per_g)
@@ -451,7 +518,7 @@ std::vector<RecordedSample> record(const Motion& motion, const ErrorModel& model
 
 const std::vector<std::string>& scenario_names()
 {
-    static const std::vector<std::string> names = { "level", "poses", "sweep", "tumble" };
+    static const std::vector<std::string> names = { "level", "poses", "sweep", "tumble", "tilt" };
     return names;
 }
 
@@ -474,6 +541,10 @@ Result<Scenario> make_scenario(std::string_view name, uint64_t seed)
     } else if (name == "tumble") {
         s.description = "continuous rotation about a skew axis";
         s.motion = std::make_shared<Tumble>();
+    } else if (name == "tilt") {
+        s.description
+            = "a slow tilt to 10 degrees of pitch at 2 degrees/s and back, 5 s at each end, looping";
+        s.motion = std::make_shared<SlowTilt>(SlowTilt::Options {});
     } else {
         std::string valid;
         for (const auto& n : scenario_names())

@@ -143,6 +143,38 @@ private:
     Eigen::Vector3d start_;
 };
 
+// A slow tilt about one axis at a constant angular rate, and back: held flat for `level_s`, then the
+// pitch (or the roll) runs linearly to `peak_deg` at `rate_deg_s`, is held `peak_s`, runs back to 0 at
+// the same rate, and the whole repeats (without `loop`, the peak is held for ever). The angle is the
+// truth a test compares a reading or an alarm with.
+class SlowTilt final : public Motion {
+public:
+    struct Options {
+        double peak_deg = 10.0;
+        double rate_deg_s = 2.0;
+        double level_s = 5.0;
+        double peak_s = 5.0;
+        bool roll = false; // tilt in roll instead of pitch
+        bool loop = true;
+    };
+
+    explicit SlowTilt(Options options);
+    Eigen::Vector3d specific_force_g(int64_t t_ns) const override;
+    bool is_static(int64_t t_ns) const override;
+
+    // The pitch (or roll) at t_ns, degrees.
+    double angle_deg(int64_t t_ns) const;
+    // When the angle first passes `deg` (0 < deg < peak_deg) on the way up, seconds from the start.
+    double up_crossing_s(double deg) const;
+    // The same on the way back down.
+    double down_crossing_s(double deg) const;
+    double period_s() const;
+    const Options& options() const { return options_; }
+
+private:
+    Options options_;
+};
+
 // One recorded raw sample: time (s) and counts per axis.
 struct ReplayPoint {
     double t_s = 0.0;
@@ -253,7 +285,8 @@ struct Scenario {
 };
 
 // "level" (still, flat; the default), "poses" (calibration_poses(26), held 3 s, 1.5 s moves,
-// looping), "sweep" (the paper's sweeps, looping), "tumble" (continuous rotation). Every scenario
+// looping), "sweep" (the paper's sweeps, looping), "tumble" (continuous rotation), "tilt" (SlowTilt's
+// defaults: to 10 degrees of pitch at 2 degrees/s and back, looping). Every scenario
 // uses ErrorModel::paper_like(seed). An unknown name is an EINVAL Error listing the valid ones.
 Result<Scenario> make_scenario(std::string_view name, uint64_t seed);
 const std::vector<std::string>& scenario_names();

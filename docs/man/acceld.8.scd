@@ -56,8 +56,9 @@ with *sd-daemon*(3) priority prefixes, so the journal keeps their levels.
 *--simulate*[=_SCENARIO_]
 	Run on the simulated ADXL345, a register-level model behind the same I2C interface as the real
 	one, instead of a bus. _SCENARIO_ is the simulated motion: *level* (the default), *poses*,
-	*sweep* or *tumble*. A calibration session turns the simulated device to each requested
-	orientation itself, so it completes unattended.
+	*sweep*, *tumble* or *tilt* (a slow tilt to 10 degrees of pitch at 2 degrees/s and back, 5 s at
+	each end, looping: what tilt alarms are tried on). A calibration session turns the simulated
+	device to each requested orientation itself, so it completes unattended.
 
 *--replay* _FILE_
 	Play a recording of raw counts (CSV with the columns *t,x,y,z*) through the simulated ADXL345.

@@ -140,6 +140,30 @@ TEST(Tumble, RotatesAtTheGivenRateWithUnitForce)
     EXPECT_NEAR(f.z(), 0.0, 1e-9);
 }
 
+TEST(SlowTilt, RampsAtItsRateHoldsAndComesBack)
+{
+    const SlowTilt tilt(SlowTilt::Options { 10.0, 2.0, 5.0, 5.0, false, true });
+    EXPECT_DOUBLE_EQ(tilt.period_s(), 20.0);
+    EXPECT_DOUBLE_EQ(tilt.angle_deg(ns(2.0)), 0.0);
+    EXPECT_TRUE(tilt.is_static(ns(2.0)));
+    EXPECT_NEAR(tilt.angle_deg(ns(7.0)), 4.0, 1e-9);
+    EXPECT_FALSE(tilt.is_static(ns(7.0)));
+    EXPECT_NEAR(tilt.angle_deg(ns(12.0)), 10.0, 1e-9);
+    EXPECT_TRUE(tilt.is_static(ns(12.0)));
+    EXPECT_NEAR(tilt.angle_deg(ns(17.5)), 5.0, 1e-9);
+    EXPECT_NEAR(tilt.angle_deg(ns(27.0)), 4.0, 1e-9) << "loops";
+    EXPECT_DOUBLE_EQ(tilt.up_crossing_s(4.0), 7.0);
+    EXPECT_DOUBLE_EQ(tilt.down_crossing_s(4.0), 18.0);
+    // The pitch of the specific force is the truth's; roll stays 0, and |f| = 1.
+    const Eigen::Vector3d f = tilt.specific_force_g(ns(7.0));
+    EXPECT_NEAR(pitch_deg_of(f), 4.0, 1e-9);
+    EXPECT_NEAR(roll_deg_of(f), 0.0, 1e-9);
+    EXPECT_NEAR(f.norm(), 1.0, 1e-12);
+    const SlowTilt roll(SlowTilt::Options { -6.0, 1.0, 0.0, 1.0, true, false });
+    EXPECT_NEAR(roll_deg_of(roll.specific_force_g(ns(3.0))), -3.0, 1e-9);
+    EXPECT_NEAR(roll.angle_deg(ns(100.0)), -6.0, 1e-9) << "holds the peak without loop";
+}
+
 TEST(Replay, SampleAndHoldFromTheFirstTimestamp)
 {
     const Replay replay({ { 10.0, { 1, 2, 3 } }, { 10.5, { 4, 5, 6 } }, { 11.0, { 7, 8, 9 } } });
