@@ -16,6 +16,7 @@ add_library(acceld_calib STATIC
   svg_report.cpp
   allan_deviation.cpp
   calibration_health.cpp
+  tilt_alarm.cpp
   noise_report.cpp)
 target_link_libraries(acceld_calib PUBLIC acceld_common Eigen3::Eigen nlohmann_json::nlohmann_json)
 # sqrt without errno lets the fitness loop vectorise; the library never reads errno after math calls.
