@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <set>
 #include <utility>
 #include <vector>
@@ -130,9 +132,77 @@ private:
     toml::source_region where_ {};
 };
 
+std::string fmt_deg(double v)
+{
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+}
+
 std::string positive(double v)
 {
     return v > 0 ? "" : "must be greater than 0 (got " + std::to_string(v) + ")";
+}
+
+// [alarm]: each limit is optional; a limit must leave room to clear inside the angle's range.
+Result<AlarmConfig> parse_alarm(TableReader t, std::string_view origin)
+{
+    using calib::LimitBound;
+    using calib::TiltAngle;
+    AlarmConfig c;
+    Status s;
+    if (!(s = t.read("hysteresis_deg", c.hysteresis_deg,
+              [](double v) { return v >= 0 && v <= 10 ? "" : "must be between 0 and 10 degrees"; })))
+        return s.error();
+    auto seconds = [](double v) { return v >= 0 && v <= 3600 ? "" : "must be between 0 and 3600 s"; };
+    if (!(s = t.read("hold_s", c.hold_s, seconds)))
+        return s.error();
+    c.clear_hold_s = c.hold_s;
+    if (!(s = t.read("clear_hold_s", c.clear_hold_s, seconds)))
+        return s.error();
+    struct Key {
+        const char* name;
+        TiltAngle angle;
+        LimitBound bound;
+        double lo, hi; // the angle's range, open at both ends
+    };
+    static constexpr Key kKeys[] = {
+        { "pitch_min", TiltAngle::kPitch, LimitBound::kMin, -90, 90 },
+        { "pitch_max", TiltAngle::kPitch, LimitBound::kMax, -90, 90 },
+        { "roll_min", TiltAngle::kRoll, LimitBound::kMin, -180, 180 },
+        { "roll_max", TiltAngle::kRoll, LimitBound::kMax, -180, 180 },
+        { "inclination_max", TiltAngle::kInclination, LimitBound::kMax, 0, 180 },
+    };
+    const double h = c.hysteresis_deg;
+    for (const Key& k : kKeys) {
+        double v = std::numeric_limits<double>::quiet_NaN();
+        if (!(s = t.read(k.name, v, [&](double x) {
+                if (!(x > k.lo && x < k.hi))
+                    return "must be between " + fmt_deg(k.lo) + " and " + fmt_deg(k.hi) + " degrees";
+                // A raised limit clears at x -+ h: that must be an angle the device can reach.
+                const double clear_at = k.bound == LimitBound::kMax ? x - h : x + h;
+                if (!(clear_at > k.lo && clear_at < k.hi))
+                    return std::string("leaves no room to clear: it clears at ") + fmt_deg(clear_at)
+                        + " degrees (alarm.hysteresis_deg "
+                        + (k.bound == LimitBound::kMax ? "below" : "above") + " it), outside " + fmt_deg(k.lo)
+                        + ".." + fmt_deg(k.hi);
+                return std::string();
+            })))
+            return s.error();
+        if (!std::isnan(v))
+            c.limits.push_back(calib::TiltLimit { k.angle, k.bound, v });
+    }
+    if (auto st = t.finish(); !st)
+        return st.error();
+    for (size_t i = 1; i < c.limits.size(); ++i) {
+        const calib::TiltLimit& lo = c.limits[i - 1];
+        const calib::TiltLimit& hi = c.limits[i];
+        if (lo.angle == hi.angle && lo.bound == LimitBound::kMin && !(lo.threshold_deg < hi.threshold_deg))
+            return Error(EINVAL,
+                std::string(origin) + ": alarm." + calib::limit_name(lo) + " must be below alarm."
+                    + calib::limit_name(hi));
+    }
+    return c;
 }
 
 } // namespace
@@ -279,7 +349,7 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
 
     Config cfg;
     static const std::set<std::string> kTables
-        = { "sensor", "interrupt", "socket", "daemon", "calibration", "simulation" };
+        = { "sensor", "interrupt", "socket", "daemon", "calibration", "simulation", "alarm" };
     for (const auto& [k, v] : root) {
         if (!kTables.count(std::string(k.str())))
             return Error(EINVAL, at(origin, k.source()) + ": " + cut(k.str()) + ": unknown key");
@@ -472,6 +542,10 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
             return s.error();
         c.seed = static_cast<uint64_t>(seed);
     }
+    if (auto a = parse_alarm(reader("alarm"), origin); !a)
+        return a.error();
+    else
+        cfg.alarm = std::move(*a);
     return cfg;
 }
 

@@ -6,9 +6,11 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <Eigen/Core>
 
+#include "calib/tilt_alarm.h"
 #include "common/status.h"
 
 namespace acceld::daemon {
@@ -74,12 +76,22 @@ struct SimulationConfig {
     double move_s = 1.0; // how long the simulated device takes to turn to a requested pose
 };
 
+// [alarm]: tilt limits on the angles SAMPLE reports (calib/tilt_alarm.h, docs/LEVEL.md).
+struct AlarmConfig {
+    // In the file's order: pitch_min, pitch_max, roll_min, roll_max, inclination_max; those set.
+    std::vector<calib::TiltLimit> limits;
+    double hysteresis_deg = 0.5;
+    double hold_s = 2.0;
+    double clear_hold_s = 2.0; // hold_s when not set
+};
+
 struct Config {
     SensorConfig sensor;
     InterruptConfig interrupt;
     SocketConfig socket;
     CalibrationConfig calibration;
     SimulationConfig simulation;
+    AlarmConfig alarm;
     std::string state_dir = "/var/lib/acceld";
     LogLevel log_level = LogLevel::kInfo;
 };

@@ -38,7 +38,7 @@ RequestError bad(std::string message)
 const std::set<std::string>& fields_of(Request::Cmd cmd)
 {
     static const std::set<std::string> kCmdOnly = { "cmd" };
-    static const std::set<std::string> kWatch = { "cmd", "rate_hz", "raw", "native" };
+    static const std::set<std::string> kWatch = { "cmd", "rate_hz", "raw", "native", "alarms", "samples" };
     static const std::set<std::string> kCalibrate
         = { "cmd", "method", "free", "duration", "dry_run", "poses" };
     static const std::set<std::string> kSimulateFault = { "cmd", "fault", "count", "axis", "offset_g" };
@@ -194,6 +194,17 @@ std::variant<Request, RequestError> parse_request(std::string_view line)
         if (r.native && (j.contains("rate_hz") || j.contains("raw")))
             return bad("\"native\" streams every device sample in counts: it takes neither \"rate_hz\" nor "
                        "\"raw\"");
+        if (auto e = boolean("alarms", r.alarms))
+            return *e;
+        if (auto e = boolean("samples", r.samples))
+            return *e;
+        if (r.native && j.contains("samples"))
+            return bad(
+                "\"samples\" turns the SAMPLE stream off, which \"native\" replaces: give one of them");
+        if (!r.samples && !r.alarms)
+            return bad("\"samples\":false leaves nothing to watch: add \"alarms\":true for the alarms alone");
+        if (!r.samples && (j.contains("rate_hz") || j.contains("raw")))
+            return bad("\"rate_hz\" and \"raw\" shape the SAMPLE stream, which \"samples\":false turns off");
     }
     if (r.cmd == Request::Cmd::kCalibrate) {
         if (const auto it = j.find("method"); it != j.end()) {
@@ -265,8 +276,14 @@ nlohmann::json request_object(const Request& r)
     json j = { { "cmd", cmd_name(r.cmd) } };
     switch (r.cmd) {
     case Request::Cmd::kWatch:
+        if (r.alarms)
+            j["alarms"] = true;
         if (r.native) {
             j["native"] = true;
+            break;
+        }
+        if (!r.samples) {
+            j["samples"] = false;
             break;
         }
         j["raw"] = r.raw;

@@ -52,6 +52,8 @@ struct Request {
     double rate_hz = 0; // 0: every sample
     bool raw = false; // uncalibrated g
     bool native = false; // RAW lines: every device sample at the native rate, unaveraged
+    bool alarms = false; // ALARM objects too: each tilt limit's state now, then each change
+    bool samples = true; // false: no SAMPLE stream (alarms only)
     // calibrate
     std::string method; // empty: the configured default
     bool free = false;

@@ -100,6 +100,47 @@ json unwatch_object()
     return { { "class", "WATCH" }, { "enable", false } };
 }
 
+void add_watch_alarms(json& watch, const std::vector<std::string>& limits)
+{
+    watch["alarms"] = limits;
+}
+
+json alarm_watch_object(const std::vector<std::string>& limits)
+{
+    return { { "class", "WATCH" }, { "enable", true }, { "samples", false }, { "alarms", limits } };
+}
+
+namespace {
+
+double rounded_to(double v, double scale)
+{
+    return std::round(v * scale) / scale;
+}
+
+// A limit's fields as ALARM and STATUS "alarms" both give them.
+json alarm_fields(const AlarmReport& a)
+{
+    json j = { { "limit", calib::limit_name(a.limit) }, { "angle", calib::tilt_angle_name(a.limit.angle) },
+        { "threshold", a.limit.threshold_deg }, { "state", calib::alarm_state_name(a.state) } };
+    if (a.state != calib::AlarmState::kUnknown) {
+        j["seq"] = a.seq;
+        j["time"] = rounded_to(a.unix_s, 1e6);
+        j["mono"] = rounded_to(a.mono_s, 1e6);
+        j["value"] = rounded_to(a.value_deg, 1e3);
+    }
+    return j;
+}
+
+} // namespace
+
+json alarm_object(const AlarmReport& a)
+{
+    json j = alarm_fields(a);
+    j["class"] = "ALARM";
+    j["change"] = a.change;
+    return j;
+}
+
 json fault_object(const std::string& fault, int count, std::optional<DriftFault> drift)
 {
     json j = { { "class", "FAULT" }, { "fault", fault }, { "count", count } };
@@ -168,6 +209,18 @@ json status_object(const StatusReport& s)
                                                   : "root only (no group named " + s.admin_group + ")";
     json admin = { { "group", s.admin_group }, { "group_exists", s.admin_group_exists }, { "who", who },
         { "reserved_slots", s.admin_reserve } };
+    json alarms = { { "hysteresis_deg", s.alarms.hysteresis_deg }, { "hold_s", s.alarms.hold_s },
+        { "clear_hold_s", s.alarms.clear_hold_s }, { "raised", json::array() }, { "limits", json::array() } };
+    for (const AlarmLimitStatus& l : s.alarms.limits) {
+        json one = alarm_fields(l.report);
+        one["clear_at"] = l.clear_deg;
+        one["pending_s"] = rounded_to(l.pending_s, 1e3);
+        one["raises"] = l.raises;
+        one["clears"] = l.clears;
+        if (l.report.state == calib::AlarmState::kRaised)
+            alarms["raised"].push_back(one["limit"]);
+        alarms["limits"].push_back(std::move(one));
+    }
     return {
         { "class", "STATUS" },
         { "release", ACCELD_VERSION },
@@ -177,10 +230,10 @@ json status_object(const StatusReport& s)
         { "sensor", s.sensor },
         { "clients",
             { { "connected", s.clients_connected }, { "watching", s.clients_watching },
-                { "native_watching", s.clients_native }, { "max_native", s.max_native_watchers },
-                { "max", s.max_clients }, { "accepted", s.clients_accepted },
-                { "refused", s.clients_refused }, { "idle_closed", s.clients_idle_closed },
-                { "accept_failures", s.accept_failures } } },
+                { "native_watching", s.clients_native }, { "alarm_watching", s.clients_alarms },
+                { "max_native", s.max_native_watchers }, { "max", s.max_clients },
+                { "accepted", s.clients_accepted }, { "refused", s.clients_refused },
+                { "idle_closed", s.clients_idle_closed }, { "accept_failures", s.accept_failures } } },
         { "admin", admin },
         { "counters",
             { { "published", s.published }, { "missed_by_daemon", s.missed_by_daemon },
@@ -189,6 +242,7 @@ json status_object(const StatusReport& s)
                 { "bad_requests", s.bad_requests } } },
         { "calibration", calibration },
         { "session", session },
+        { "alarms", alarms },
         { "config",
             { { "bus", s.bus }, { "address", s.sensor.value("address", "") }, { "range_g", s.range_g },
                 { "full_resolution", s.full_resolution }, { "rate_hz", s.rate_hz },

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The daemon's replies other than SAMPLE, ERROR and VERSION (protocol/protocol.h): WATCH, FAULT,
-// PROGRESS, CALIBRATION and STATUS, each built by one function here from plain values, so that the
+// PROGRESS, CALIBRATION, ALARM and STATUS, each built by one function here from plain values, so that the
 // daemon decides what to say and this file alone decides how it looks on the wire.
 #pragma once
 
@@ -14,6 +14,7 @@
 #include "calib/calibration_health.h"
 #include "calib/calibrator.h"
 #include "calib/coefficients_file.h"
+#include "calib/tilt_alarm.h"
 
 namespace acceld::protocol {
 
@@ -28,6 +29,25 @@ struct NativeWatch {
 nlohmann::json watch_object(double rate_hz, bool raw);
 nlohmann::json watch_object(const NativeWatch& native);
 nlohmann::json unwatch_object();
+// A watch that asked for alarms: `limits` names the configured tilt limits whose ALARM objects follow
+// (empty: none is configured), added as "alarms" to the WATCH above; alarms alone (no SAMPLE stream)
+// have their own WATCH.
+void add_watch_alarms(nlohmann::json& watch, const std::vector<std::string>& limits);
+nlohmann::json alarm_watch_object(const std::vector<std::string>& limits);
+
+// ALARM: one tilt limit's state. `change` is true when it reports a raise or a clear as it happens,
+// false when it states the state without a change (on subscribing; when it first becomes known).
+struct AlarmReport {
+    calib::TiltLimit limit;
+    calib::AlarmState state = calib::AlarmState::kUnknown;
+    bool change = false;
+    // The sample that decided the state (not written while it is unknown).
+    uint64_t seq = 0;
+    double mono_s = 0;
+    double unix_s = 0;
+    double value_deg = 0;
+};
+nlohmann::json alarm_object(const AlarmReport& a);
 
 // FAULT: a simulated fault was injected; a drift also says its axis (0..2) and offset.
 struct DriftFault {
@@ -84,6 +104,21 @@ struct SessionReport {
 // "undetermined"), added to `j`: written the same in CALIBRATION's fit and in `accelctl fit --json`.
 void add_parameter_errors(nlohmann::json& j, const calib::CalibrationResult& fit);
 
+// STATUS "alarms": the [alarm] configuration and each limit's state.
+struct AlarmLimitStatus {
+    AlarmReport report;
+    double clear_deg = 0; // where a raised limit clears
+    double pending_s = 0; // a hold towards the other state in progress: seconds so far (0: none)
+    uint64_t raises = 0;
+    uint64_t clears = 0;
+};
+struct AlarmsStatus {
+    double hysteresis_deg = 0;
+    double hold_s = 0;
+    double clear_hold_s = 0;
+    std::vector<AlarmLimitStatus> limits;
+};
+
 struct StatusReport {
     double uptime_s = 0;
     bool simulated = false;
@@ -94,6 +129,7 @@ struct StatusReport {
     size_t clients_connected = 0;
     int clients_watching = 0;
     int clients_native = 0; // of those watching, the native (RAW) ones
+    int clients_alarms = 0; // of those watching, the ones that asked for alarms
     int max_native_watchers = 0;
     int max_clients = 0;
     uint64_t clients_accepted = 0;
@@ -113,6 +149,7 @@ struct StatusReport {
     uint64_t dropped_messages = 0;
     uint64_t requests = 0;
     uint64_t bad_requests = 0;
+    AlarmsStatus alarms;
     // The configuration in force.
     std::string bus;
     int range_g = 0;

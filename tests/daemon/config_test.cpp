@@ -2,6 +2,8 @@
 // Configuration parsing: defaults, every key, and errors that name the key and the line.
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -62,6 +64,15 @@ method = "pso"
 [simulation]
 seed = 7
 move_s = 0.5
+[alarm]
+inclination_max = 12.5
+pitch_max = 5
+pitch_min = -4
+roll_max = 3
+roll_min = -3
+hysteresis_deg = 1
+hold_s = 0.5
+clear_hold_s = 10
 )",
         "acceld.toml");
     ASSERT_TRUE(c.ok()) << c.error().message();
@@ -86,6 +97,34 @@ move_s = 0.5
     EXPECT_DOUBLE_EQ(c->calibration.capture_s, 3.0);
     EXPECT_EQ(c->calibration.method, "pso");
     EXPECT_EQ(c->simulation.seed, 7u);
+    // The limits in the file's order of keys, whatever the order in the text.
+    ASSERT_EQ(c->alarm.limits.size(), 5u);
+    std::vector<std::string> names;
+    for (const auto& l : c->alarm.limits)
+        names.push_back(calib::limit_name(l));
+    EXPECT_EQ(names,
+        (std::vector<std::string> { "pitch_min", "pitch_max", "roll_min", "roll_max", "inclination_max" }));
+    EXPECT_DOUBLE_EQ(c->alarm.limits[0].threshold_deg, -4.0);
+    EXPECT_EQ(c->alarm.limits[0].bound, calib::LimitBound::kMin);
+    EXPECT_DOUBLE_EQ(c->alarm.limits[4].threshold_deg, 12.5);
+    EXPECT_EQ(c->alarm.limits[4].angle, calib::TiltAngle::kInclination);
+    EXPECT_DOUBLE_EQ(c->alarm.hysteresis_deg, 1.0);
+    EXPECT_DOUBLE_EQ(c->alarm.hold_s, 0.5);
+    EXPECT_DOUBLE_EQ(c->alarm.clear_hold_s, 10.0);
+}
+
+TEST(Config, NoAlarmLimitByDefaultAndTheClearTimeFollowsTheHold)
+{
+    auto none = parse_config("", "acceld.toml");
+    ASSERT_TRUE(none.ok());
+    EXPECT_TRUE(none->alarm.limits.empty());
+    EXPECT_DOUBLE_EQ(none->alarm.hysteresis_deg, 0.5);
+    EXPECT_DOUBLE_EQ(none->alarm.hold_s, 2.0);
+    EXPECT_DOUBLE_EQ(none->alarm.clear_hold_s, 2.0);
+    auto c = parse_config("[alarm]\ninclination_max = 10\nhold_s = 7\n", "acceld.toml");
+    ASSERT_TRUE(c.ok()) << c.error().message();
+    ASSERT_EQ(c->alarm.limits.size(), 1u);
+    EXPECT_DOUBLE_EQ(c->alarm.clear_hold_s, 7.0);
 }
 
 struct BadCase {
@@ -133,7 +172,18 @@ INSTANTIATE_TEST_SUITE_P(All, ConfigErrors,
         // Caught by the check, with the names it takes, not later as "unknown method".
         BadCase { "[calibration]\nmethod = \"bogus\"\n",
             "acceld.toml:2: calibration.method: \"bogus\" is not a method (auto, pso, pso12, six-position)" },
-        BadCase { "[calibration]\nmethod = \"\"\n", "calibration.method: \"\" is not a method" }));
+        BadCase { "[calibration]\nmethod = \"\"\n", "calibration.method: \"\" is not a method" },
+        BadCase { "[alarm]\npitch_max = 90\n",
+            "acceld.toml:2: alarm.pitch_max: must be between -90 and 90 degrees" },
+        BadCase { "[alarm]\nroll_min = \"5\"\n", "acceld.toml:2: alarm.roll_min: expected a number" },
+        BadCase { "[alarm]\ninclination_max = 0.3\n",
+            "acceld.toml:2: alarm.inclination_max: leaves no room to clear: it clears at -0.2 degrees" },
+        BadCase { "[alarm]\nhysteresis_deg = 20\n",
+            "acceld.toml:2: alarm.hysteresis_deg: must be between 0 and 10" },
+        BadCase { "[alarm]\nhold_s = -1\n", "acceld.toml:2: alarm.hold_s: must be between 0 and 3600 s" },
+        BadCase {
+            "[alarm]\npitch_min = 5\npitch_max = 5\n", "alarm.pitch_min must be below alarm.pitch_max" },
+        BadCase { "[alarm]\ntilt_max = 5\n", "acceld.toml:2: alarm.tilt_max: unknown key" }));
 
 TEST(Config, ErrorsCutALongLine)
 {
@@ -290,6 +340,10 @@ TEST(Config, ShippedFileHoldsTheDefaults)
     EXPECT_EQ(shipped->calibration.min_separation_deg, d.calibration.min_separation_deg);
     EXPECT_EQ(shipped->calibration.method, d.calibration.method);
     EXPECT_EQ(shipped->simulation.move_s, d.simulation.move_s);
+    EXPECT_EQ(shipped->alarm.limits.size(), d.alarm.limits.size());
+    EXPECT_EQ(shipped->alarm.hysteresis_deg, d.alarm.hysteresis_deg);
+    EXPECT_EQ(shipped->alarm.hold_s, d.alarm.hold_s);
+    EXPECT_EQ(shipped->alarm.clear_hold_s, d.alarm.clear_hold_s);
 }
 
 } // namespace

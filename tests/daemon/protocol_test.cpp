@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: MIT
-// Request parsing and the SAMPLE formatting.
+// Request parsing, the SAMPLE formatting and the ALARM object.
 #include <limits>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "protocol/protocol.h"
+#include "protocol/replies.h"
 
 namespace acceld::protocol {
 namespace {
@@ -149,6 +150,74 @@ TEST(Protocol, NativeWatchParsesAndRefusesWhatItCannotMean)
     native.native = true;
     EXPECT_EQ(request_object(native).dump(), R"({"cmd":"watch","native":true})");
     EXPECT_TRUE(ok(request_object(native).dump()).native);
+}
+
+TEST(Protocol, AlarmWatchParsesAndRefusesAWatchOfNothing)
+{
+    const Request both = ok(R"({"cmd":"watch","alarms":true,"rate_hz":2})");
+    EXPECT_TRUE(both.alarms);
+    EXPECT_TRUE(both.samples);
+    EXPECT_DOUBLE_EQ(both.rate_hz, 2);
+    const Request alone = ok(R"({"cmd":"watch","alarms":true,"samples":false})");
+    EXPECT_TRUE(alone.alarms);
+    EXPECT_FALSE(alone.samples);
+    EXPECT_TRUE(ok(R"({"cmd":"watch","alarms":true,"native":true})").native);
+    EXPECT_FALSE(ok(R"({"cmd":"watch"})").alarms);
+
+    EXPECT_EQ(bad(R"({"cmd":"watch","alarms":"yes"})").message, "\"alarms\" must be true or false");
+    EXPECT_NE(
+        bad(R"({"cmd":"watch","samples":false})").message.find("leaves nothing to watch"), std::string::npos);
+    EXPECT_NE(bad(R"({"cmd":"watch","alarms":true,"samples":false,"rate_hz":1})").message.find("turns off"),
+        std::string::npos);
+    EXPECT_NE(bad(R"({"cmd":"watch","alarms":true,"samples":false,"raw":true})").message.find("turns off"),
+        std::string::npos);
+    EXPECT_EQ(bad(R"({"cmd":"watch","native":true,"samples":true})").code, ErrorCode::kBadRequest);
+    EXPECT_NE(
+        bad(R"({"cmd":"status","alarms":true})").message.find("unknown field \"alarms\""), std::string::npos);
+
+    Request r;
+    r.cmd = Request::Cmd::kWatch;
+    r.alarms = true;
+    r.samples = false;
+    EXPECT_EQ(request_object(r).dump(), R"({"alarms":true,"cmd":"watch","samples":false})");
+    const Request back = ok(request_object(r).dump());
+    EXPECT_TRUE(back.alarms);
+    EXPECT_FALSE(back.samples);
+    r.samples = true;
+    r.rate_hz = 4;
+    EXPECT_EQ(request_object(r).dump(), R"({"alarms":true,"cmd":"watch","rate_hz":4.0,"raw":false})");
+}
+
+TEST(Protocol, AlarmObjectSaysWhichLimitItsStateAndTheDecidingSample)
+{
+    AlarmReport a;
+    a.limit = { calib::TiltAngle::kPitch, calib::LimitBound::kMax, 5.0 };
+    a.state = calib::AlarmState::kRaised;
+    a.change = true;
+    a.seq = 4321;
+    a.mono_s = 2955.9256726;
+    a.unix_s = 1797215143.8103031;
+    a.value_deg = 5.12345;
+    const nlohmann::json j = alarm_object(a);
+    EXPECT_EQ(j.dump(),
+        R"({"angle":"pitch","change":true,"class":"ALARM","limit":"pitch_max","mono":2955.925673,"seq":4321,)"
+        R"("state":"raised","threshold":5.0,"time":1797215143.810303,"value":5.123})");
+    // Unknown (no sample yet): no sample to name.
+    AlarmReport unknown;
+    unknown.limit = { calib::TiltAngle::kInclination, calib::LimitBound::kMax, 10.0 };
+    const nlohmann::json u = alarm_object(unknown);
+    EXPECT_EQ(u["state"], "unknown");
+    EXPECT_EQ(u["limit"], "inclination_max");
+    EXPECT_EQ(u["change"], false);
+    EXPECT_FALSE(u.contains("value"));
+    EXPECT_FALSE(u.contains("time"));
+    // The WATCH of alarms alone names the limits whose states follow.
+    EXPECT_EQ(alarm_watch_object({ "pitch_max" }).dump(),
+        R"({"alarms":["pitch_max"],"class":"WATCH","enable":true,"samples":false})");
+    nlohmann::json w = watch_object(0, false);
+    add_watch_alarms(w, {});
+    EXPECT_TRUE(w["alarms"].is_array());
+    EXPECT_TRUE(w["alarms"].empty());
 }
 
 TEST(Protocol, RawLineCarriesTheDeviceSampleInCounts)
