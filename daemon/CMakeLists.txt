@@ -15,7 +15,8 @@ set(daemon_sources
     sensor_runtime.cpp
     sensor_source.cpp
     server.cpp
-    service_status.cpp)
+    service_status.cpp
+    tilt_alarms.cpp)
 add_library(acceld_daemon STATIC ${daemon_sources})
 target_compile_definitions(acceld_daemon PUBLIC ACCELD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(acceld_daemon PUBLIC acceld_common acceld_protocol acceld_driver acceld_sim acceld_calib

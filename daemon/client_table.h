@@ -37,6 +37,8 @@ struct Client {
     bool watching = false;
     bool raw = false;
     bool native = false; // watching RAW device samples instead of SAMPLE
+    bool samples = true; // false: a watch of alarms alone
+    bool alarms = false; // ALARM objects too
     double rate_hz = 0;
     int64_t next_due_ns = 0;
     uint64_t dropped_pending = 0;

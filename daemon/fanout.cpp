@@ -48,10 +48,12 @@ void Fanout::start()
 
 // ----- watches --------------------------------------------------------------------------------
 
-// A client watches one stream, SAMPLE or RAW. RAW runs at the device's native rate, so only
-// socket.max_native_watchers clients may have it at once.
-std::string Fanout::start_watch(Client& c, const protocol::Request& r)
+// A client watches one stream, SAMPLE or RAW, or none (alarms alone), and with it the alarms if it
+// asks (their states and changes are the alarms room's to send). RAW runs at the device's native rate,
+// so only socket.max_native_watchers clients may have it at once.
+std::string Fanout::start_watch(Client& c, const protocol::Request& r, bool& started)
 {
+    started = false;
     if (r.native && !(c.watching && c.native)) {
         const int limit = config_.socket.max_native_watchers;
         if (limit == 0)
@@ -65,36 +67,48 @@ std::string Fanout::start_watch(Client& c, const protocol::Request& r)
     stop_watch(c);
     c.watching = true;
     c.native = r.native;
+    c.samples = r.samples && !r.native;
+    c.alarms = r.alarms;
     c.raw = r.raw;
     c.rate_hz = r.rate_hz;
     c.next_due_ns = 0;
-    std::string answer;
-    if (!c.native) {
+    std::vector<std::string> limits;
+    for (const calib::TiltLimit& l : config_.alarm.limits)
+        limits.push_back(calib::limit_name(l));
+    nlohmann::json watch;
+    if (c.samples) {
         ++watchers_;
-        answer = to_line(protocol::watch_object(r.rate_hz, r.raw));
+        watch = protocol::watch_object(r.rate_hz, r.raw);
+    } else if (!c.native) {
+        watch = protocol::alarm_watch_object(limits);
     } else {
         if (native_watchers_++ == 0) {
             // The ring holds whatever a previous tap left: start after it.
             sensor_.set_device_tap(true);
             device_cursor_ = sensor_.device_ring().next_position();
         }
-        answer = to_line(protocol::watch_object(protocol::NativeWatch {
-            sensor_.native_hz(), lsb_per_g_, config_.sensor.range_g, config_.sensor.full_resolution }));
+        watch = protocol::watch_object(protocol::NativeWatch {
+            sensor_.native_hz(), lsb_per_g_, config_.sensor.range_g, config_.sensor.full_resolution });
     }
+    if (c.alarms && (c.samples || c.native))
+        protocol::add_watch_alarms(watch, limits);
     sensor_.start_replay();
-    return answer;
+    started = true;
+    return to_line(watch);
 }
 
 void Fanout::stop_watch(Client& c)
 {
     if (!c.watching)
         return;
-    if (!c.native)
+    if (c.samples)
         --watchers_;
-    else if (--native_watchers_ == 0)
+    else if (c.native && --native_watchers_ == 0)
         sensor_.set_device_tap(false);
     c.watching = false;
     c.native = false;
+    c.samples = true;
+    c.alarms = false;
 }
 
 // ----- samples --------------------------------------------------------------------------------
@@ -215,7 +229,7 @@ void Fanout::handle_sample(const driver::Sample& s, int64_t unix_offset)
     raw_line_.clear();
     const int64_t tolerance = static_cast<int64_t>(0.25e9 / std::max(1, config_.sensor.rate_hz));
     clients_.for_each([&](Client& c) {
-        if (!c.watching || c.dead || c.native)
+        if (!c.watching || c.dead || !c.samples)
             return;
         if (c.rate_hz > 0) {
             if (s.mono_ns + tolerance < c.next_due_ns)

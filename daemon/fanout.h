@@ -37,9 +37,9 @@ public:
     // Starts after what the ring holds now.
     void start();
 
-    // `watch` from `c`: the line to answer with (WATCH, or an ERROR when a native watch is refused). A
-    // new watch replaces the one the client had.
-    std::string start_watch(Client& c, const protocol::Request& r);
+    // `watch` from `c`: the line to answer with (WATCH, or an ERROR when a native watch is refused, which
+    // leaves `started` false and the client's watch as it was). A new watch replaces the one the client had.
+    std::string start_watch(Client& c, const protocol::Request& r, bool& started);
     void stop_watch(Client& c);
 
     // The rings hold samples the watchers have not had.

@@ -23,6 +23,7 @@
 #include "daemon/health_watch.h"
 #include "daemon/log.h"
 #include "daemon/service_status.h"
+#include "daemon/tilt_alarms.h"
 #include "protocol/protocol.h"
 #include "protocol/replies.h"
 
@@ -80,6 +81,7 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
     HealthWatch health;
     ClientTable clients;
     Fanout fanout;
+    TiltAlarms alarms;
     ServiceStatus status;
 
     Impl(const Config& c, SensorRuntime& s, CalibrationStore& st)
@@ -90,7 +92,8 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
         , health(c)
         , clients(c.socket, epoll, *this)
         , fanout(c, s, st, health, clients, *this)
-        , status(c, s, st, health, calibration, clients, fanout, requests)
+        , alarms(c, st, fanout, clients)
+        , status(c, s, st, health, calibration, clients, fanout, alarms, requests)
     {
     }
 
@@ -238,7 +241,8 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
     void on_sample(const driver::Sample& s) override
     {
         calibration.on_sample(s);
-        if (health.on_sample(s, store.active()))
+        const bool health_changed = health.on_sample(s, store.active());
+        if (alarms.on_sample(s) || health_changed)
             status.update_line(false);
     }
 
@@ -277,8 +281,13 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
         switch (r.cmd) {
         case Request::Cmd::kRead:
             return do_read(c);
-        case Request::Cmd::kWatch:
-            return clients.send_control(c, fanout.start_watch(c, r));
+        case Request::Cmd::kWatch: {
+            bool started = false;
+            clients.send_control(c, fanout.start_watch(c, r, started));
+            if (started && c.alarms)
+                alarms.send_states(c);
+            return;
+        }
         case Request::Cmd::kUnwatch:
             fanout.stop_watch(c);
             return clients.send_control(c, to_line(protocol::unwatch_object()));

@@ -23,7 +23,7 @@ int64_t monotonic_ns()
 
 ServiceStatus::ServiceStatus(const Config& config, const SensorRuntime& sensor, const CalibrationStore& store,
     const HealthWatch& health, const CalibrationController& calibration, const ClientTable& clients,
-    const Fanout& fanout, const RequestCounters& requests)
+    const Fanout& fanout, const TiltAlarms& alarms, const RequestCounters& requests)
     : config_(config)
     , sensor_(sensor)
     , store_(store)
@@ -31,6 +31,7 @@ ServiceStatus::ServiceStatus(const Config& config, const SensorRuntime& sensor, 
     , calibration_(calibration)
     , clients_(clients)
     , fanout_(fanout)
+    , alarms_(alarms)
     , requests_(requests)
 {
 }
@@ -41,7 +42,9 @@ nlohmann::json ServiceStatus::status_json() const
     clients_.for_each([&](const Client& c) {
         r.clients_watching += c.watching ? 1 : 0;
         r.clients_native += c.watching && c.native ? 1 : 0;
+        r.clients_alarms += c.watching && c.alarms ? 1 : 0;
     });
+    r.alarms = alarms_.report();
     r.max_native_watchers = config_.socket.max_native_watchers;
     r.raw_published = fanout_.raw_published();
     r.raw_missed_by_daemon = fanout_.raw_missed();
@@ -103,6 +106,8 @@ void ServiceStatus::update_line(bool force)
     line += ", " + std::to_string(clients) + " client" + (clients == 1 ? "" : "s");
     if (calibration_.running())
         line += ", calibration running";
+    if (const std::string raised = alarms_.raised(); !raised.empty())
+        line += ", tilt alarm raised: " + raised;
     if (!force && line == last_line_)
         return;
     last_line_ = line;

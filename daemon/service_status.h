@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // What acceld says of itself: the STATUS reply (every counter of every room, the configuration in
-// force, the calibration and its health), the one-line status it gives systemd (sd_notify STATUS=, sent
-// only when it changes), and the watchdog, fed only while the daemon is healthy.
+// force, the calibration and its health, the tilt alarms), the one-line status it gives systemd
+// (sd_notify STATUS=, sent only when it changes; it names a raised tilt alarm), and the watchdog, fed
+// only while the daemon is healthy.
 #pragma once
 
 #include <cstdint>
@@ -16,6 +17,7 @@
 #include "daemon/fanout.h"
 #include "daemon/health_watch.h"
 #include "daemon/sensor_runtime.h"
+#include "daemon/tilt_alarms.h"
 
 namespace acceld::daemon {
 
@@ -30,7 +32,7 @@ public:
     // Every reference outlives this object; it only reads them.
     ServiceStatus(const Config& config, const SensorRuntime& sensor, const CalibrationStore& store,
         const HealthWatch& health, const CalibrationController& calibration, const ClientTable& clients,
-        const Fanout& fanout, const RequestCounters& requests);
+        const Fanout& fanout, const TiltAlarms& alarms, const RequestCounters& requests);
 
     // When the daemon started (the uptime's origin).
     void start(int64_t now_ns) { start_mono_ns_ = now_ns; }
@@ -61,6 +63,7 @@ private:
     const CalibrationController& calibration_;
     const ClientTable& clients_;
     const Fanout& fanout_;
+    const TiltAlarms& alarms_;
     const RequestCounters& requests_;
 
     int64_t start_mono_ns_ = 0;
