@@ -4,6 +4,7 @@
 # calibration library's noise figures), probe (the driver on /dev/i2c-N) and fleet (the MQTT view).
 # Never the daemon's library, never libsystemd.
 add_library(acceld_cli STATIC
+  alarm_text.cpp
   client_commands.cpp
   exit_codes.cpp
   fit_command.cpp

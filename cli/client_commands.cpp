@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "calib/coefficients_file.h"
+#include "cli/alarm_text.h"
 #include "cli/exit_codes.h"
 #include "protocol/client_connection.h"
 #include "protocol/protocol.h"
@@ -159,7 +160,8 @@ int cmd_read(const ClientOptions& o)
     return rc;
 }
 
-int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
+// With `alarms`, the ALARM objects alone: each limit's state, then each raise and clear (COUNT of them).
+int cmd_watch(const ClientOptions& o, long count, double rate, bool raw, bool alarms)
 {
     Session s = open(o);
     if (!s.conn)
@@ -169,9 +171,11 @@ int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
     req.cmd = Request::Cmd::kWatch;
     req.raw = raw;
     req.rate_hz = rate > 0 ? rate : 0;
+    req.alarms = alarms;
+    req.samples = !alarms;
     if (auto st = s.conn->send(protocol::request_object(req)); !st)
         return report_io(st.error());
-    const bool live = !o.json && ::isatty(STDOUT_FILENO);
+    const bool live = !o.json && !alarms && ::isatty(STDOUT_FILENO);
     // A sample is due every period of the rate asked for (the daemon's rate, at least 1 Hz, for 0):
     // silence for three periods beyond the usual reply margin is asked about with `status`, and only a
     // daemon that does not answer that either ends the watch. A daemon that answers is alive (the
@@ -183,7 +187,8 @@ int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
     long seen = 0;
     uint64_t dropped = 0;
     while (count <= 0 || seen < count) {
-        auto j = s.conn->next(asked ? kReplyTimeoutMs : wait_ms);
+        // Alarms come when a limit is passed, perhaps never: silence is no sign of a dead daemon then.
+        auto j = s.conn->next(alarms ? -1 : asked ? kReplyTimeoutMs : wait_ms);
         if (!j) {
             if (g_interrupted || j.error().code() == EINTR)
                 break;
@@ -210,6 +215,16 @@ int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
                     live ? "\n" : "", wait_ms / 1000.0, state.c_str());
                 told_silence = true;
             }
+            continue;
+        }
+        if (cls == "WATCH" && alarms && j->contains("alarms") && (*j)["alarms"].empty()) {
+            std::fprintf(stderr, "accelctl: acceld has no tilt alarm limit ([alarm] in acceld.toml)\n");
+            return kExitUnavailable;
+        }
+        if (cls == "ALARM") {
+            seen += j->value("change", false) ? 1 : 0;
+            std::printf("%s\n", o.json ? s.conn->last_line().c_str() : alarm_text(*j).c_str());
+            std::fflush(stdout);
             continue;
         }
         if (cls != "SAMPLE")
@@ -314,6 +329,8 @@ int cmd_status(const ClientOptions& o)
         std::printf("last error:  %s\n", sen.value("last_error", "").c_str());
     if (s["session"].value("running", false))
         std::printf("a calibration is running\n");
+    for (const std::string& line : alarm_status_lines(s))
+        std::printf("%s\n", line.c_str());
     return kExitOk;
 }
 
@@ -565,11 +582,24 @@ void add_client_commands(CLI::App& app, ClientOptions& o, int& exit_code)
     auto count = std::make_shared<long>(0);
     auto rate = std::make_shared<double>(0);
     auto raw = std::make_shared<bool>(false);
-    watch->add_option("-n,--count", *count, "stop after COUNT samples")->check(CLI::NonNegativeNumber);
+    auto alarms = std::make_shared<bool>(false);
+    watch
+        ->add_option(
+            "-n,--count", *count, "stop after COUNT samples (with --alarms: COUNT raises and clears)")
+        ->check(CLI::NonNegativeNumber);
     watch->add_option("--rate", *rate, "decimate to HZ samples per second")->check(CLI::Range(0.0, 3200.0));
     watch->add_flag("--raw", *raw, "uncalibrated g (raw counts / LSB per g)");
-    watch->add_flag("--json", o.json, "print the SAMPLE objects");
-    watch->callback([&o, &exit_code, count, rate, raw] { exit_code = cmd_watch(o, *count, *rate, *raw); });
+    watch->add_flag("--alarms", *alarms,
+        "the tilt alarms instead of samples: each limit's state, then each raise and clear");
+    watch->add_flag("--json", o.json, "print the SAMPLE (or ALARM) objects");
+    watch->callback([&o, &exit_code, count, rate, raw, alarms] {
+        if (*alarms && (*rate > 0 || *raw)) {
+            std::fprintf(stderr, "accelctl: --alarms prints no samples: it takes neither --rate nor --raw\n");
+            exit_code = kExitUsage;
+            return;
+        }
+        exit_code = cmd_watch(o, *count, *rate, *raw, *alarms);
+    });
 
     auto* status = app.add_subcommand("status", "sensor state, configuration, counters and calibration");
     status->add_flag("--json", o.json, "print the STATUS object");
