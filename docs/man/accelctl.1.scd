@@ -49,9 +49,16 @@ opens the sensor's I2C bus directly, and *fit* calibrates from a recording file.
 	default, sends every sample). *--raw* streams uncalibrated g (raw counts divided by the LSB per g).
 	When the client reads too slowly the daemon drops whole samples; *watch* says how many at the end.
 
+*watch* *--alarms* [*-n* _COUNT_] [*--json*]
+	Print the tilt alarms instead of samples (*[alarm]* in *acceld.toml*(5)): each limit's state
+	first, then one line for each raise and clear as it happens, with its time, the angle and the
+	limit; until interrupted, or until _COUNT_ raises and clears. *--json* prints the ALARM objects.
+	Takes neither *--rate* nor *--raw*. Exits 69 when the daemon has no alarm limit configured.
+
 *status*
 	Print the sensor's state, the output and device rates, the range, DEVID, the interrupt source,
-	the calibration in force, the clients and the sample, error and drop counters.
+	the calibration in force, the clients and the sample, error and drop counters, and each tilt
+	alarm limit: its state, a hold in progress and how often it was raised and cleared.
 
 *calibrate* [*--method* _METHOD_] [*--poses* _N_] [*--free* [*--duration* _S_]] [*--dry-run*]
 	Run a calibration session on the daemon. In guided mode (the default) the daemon asks for one
@@ -261,6 +268,12 @@ Calibrate from a recording and keep the coefficients:
 
 ```
 accelctl fit --input recording.csv --output coefficients.json --report fit.svg
+```
+
+Wait for a tilt alarm and run a command at each raise:
+
+```
+accelctl watch --alarms --json | jq -c 'select(.change and .state == "raised")'
 ```
 
 The pitch of every sample, with *jq*(1):

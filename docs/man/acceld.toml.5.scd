@@ -160,6 +160,37 @@ Used only with *acceld --simulate* or *--replay*.
 	How long the simulated device takes to turn to each orientation a calibration asks for (seconds,
 	up to 30).
 
+# [alarm]
+
+Tilt alarms on the angles every SAMPLE reports (relative to the zero reference when one applies). No limit
+is set by default; set the ones to watch. A limit is raised once its angle has been beyond it, every
+sample, for *hold_s*, and cleared once the angle has been back inside it by *hysteresis_deg*, every
+sample, for *clear_hold_s*. A gap in the samples, a saturated sample and a new calibration end the holds
+in progress and keep the states. *accelctl watch --alarms* prints each change, *accelctl status* each
+limit's state; each change is logged once. See docs/LEVEL.md.
+
+*pitch_min*, *pitch_max* (unset)
+	Raised while the pitch is below *pitch_min* / above *pitch_max* (degrees, each between -90 and
+	90; *pitch_min* below *pitch_max*).
+
+*roll_min*, *roll_max* (unset)
+	The same for the roll (degrees, each between -180 and 180).
+
+*inclination_max* (unset)
+	Raised while the inclination, the z axis' angle from vertical in any direction, is above it
+	(degrees, 0 to 180).
+
+*hysteresis_deg* = 0.5
+	How far back inside a raised limit the angle must come before it clears (degrees, 0 to 10). A
+	limit must leave room to clear inside its angle's range.
+
+*hold_s* = 2.0
+	Seconds beyond a limit, every sample, before it is raised (0 to 3600; 0: at the first sample
+	beyond).
+
+*clear_hold_s* = *hold_s*
+	Seconds back inside by the hysteresis, every sample, before a raised limit clears (0 to 3600).
+
 # EXAMPLES
 
 A Raspberry Pi 4 with the sensor at 0x53 on bus 1 and INT1 wired to GPIO17:
@@ -174,6 +205,14 @@ rate_hz = 100
 chip = "pinctrl-bcm2711"
 line = "GPIO17"
 pin = 1
+```
+
+A cabinet that must not lean more than 5 degrees, seen for 10 s before it is raised:
+
+```
+[alarm]
+inclination_max = 5.0
+hold_s = 10.0
 ```
 
 A board mounted upside down (x and z reversed) that only group *wheel* may calibrate:
