@@ -12,7 +12,8 @@ add_executable(daemon_tests
   noise_command_test.cpp
   protocol_test.cpp
   sensor_runtime_test.cpp
-  test_daemon.cpp)
+  test_daemon.cpp
+  tilt_alarms_test.cpp)
 target_link_libraries(daemon_tests PRIVATE acceld_daemon GTest::gtest_main)
 target_compile_definitions(daemon_tests PRIVATE
   ACCELD_BINARY="$<TARGET_FILE:acceld>"
