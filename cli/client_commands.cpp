@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "calib/coefficients_file.h"
+#include "cli/alarm_text.h"
 #include "cli/daemon_wait.h"
 #include "cli/exit_codes.h"
 #include "cli/option_checks.h"
@@ -139,7 +140,8 @@ int cmd_read(const ClientOptions& o)
     return rc;
 }
 
-int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
+// With `alarms`, the ALARM objects alone: each limit's state, then each raise and clear (COUNT of them).
+int cmd_watch(const ClientOptions& o, long count, double rate, bool raw, bool alarms)
 {
     Session s = open(o);
     if (!s.conn)
@@ -149,9 +151,11 @@ int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
     req.cmd = Request::Cmd::kWatch;
     req.raw = raw;
     req.rate_hz = rate > 0 ? rate : 0;
+    req.alarms = alarms;
+    req.samples = !alarms;
     if (auto st = s.conn->send(protocol::request_object(req)); !st)
         return report_io(st.error());
-    const bool live = !o.json && ::isatty(STDOUT_FILENO);
+    const bool live = !o.json && !alarms && ::isatty(STDOUT_FILENO);
     // A sample is due every period of the rate asked for (the daemon's rate, at least 1 Hz, for 0):
     // silence for three periods beyond the usual reply margin is asked about with `status`, and only a
     // daemon that does not answer that either ends the watch. A daemon that answers is alive (the
@@ -160,8 +164,9 @@ int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
     const int wait_ms = static_cast<int>(std::min(kReplyTimeoutMs + 3000.0 * period_s, 3.0 * 86400e3));
     PatientWait wait(*s.conn, wait_ms);
     bool told_silence = false;
+    // Alarms come when a limit is passed, perhaps never: silence asks only whether the daemon lives.
     const auto on_silence = [&](const json& status) -> Status {
-        if (!told_silence) {
+        if (!told_silence && !alarms) {
             const std::string state = status["sensor"].value("state", std::string("unknown"));
             std::fprintf(stderr, "%saccelctl: no sample for %.0f s; acceld answers, the sensor is %s\n",
                 live ? "\n" : "", wait_ms / 1000.0, state.c_str());
@@ -183,6 +188,16 @@ int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
         const std::string cls = j->value("class", "");
         if (cls == "ERROR")
             return report_error(*j, o, s.conn->last_line());
+        if (cls == "WATCH" && alarms && j->contains("alarms") && (*j)["alarms"].empty()) {
+            std::fprintf(stderr, "accelctl: acceld has no tilt alarm limit ([alarm] in acceld.toml)\n");
+            return kExitUnavailable;
+        }
+        if (cls == "ALARM") {
+            seen += j->value("change", false) ? 1 : 0;
+            std::printf("%s\n", o.json ? s.conn->last_line().c_str() : alarm_text(*j).c_str());
+            std::fflush(stdout);
+            continue;
+        }
         if (cls != "SAMPLE")
             continue;
         told_silence = false;
@@ -290,6 +305,8 @@ int cmd_status(const ClientOptions& o)
         std::printf("last error:  %s\n", sen.value("last_error", "").c_str());
     if (s["session"].value("running", false))
         std::printf("a calibration is running\n");
+    for (const std::string& line : alarm_status_lines(s))
+        std::printf("%s\n", line.c_str());
     return kExitOk;
 }
 
@@ -572,12 +589,24 @@ void add_client_commands(CLI::App& app, ClientOptions& o, int& exit_code)
     auto count = std::make_shared<long>(0);
     auto rate = std::make_shared<double>(0);
     auto raw = std::make_shared<bool>(false);
-    watch->add_option("-n,--count", *count, "stop after COUNT samples")
+    auto alarms = std::make_shared<bool>(false);
+    watch
+        ->add_option(
+            "-n,--count", *count, "stop after COUNT samples (with --alarms: COUNT raises and clears)")
         ->check(whole_number_in(0, std::numeric_limits<long>::max()));
     watch->add_option("--rate", *rate, "decimate to HZ samples per second")->check(number_in(0, 3200));
     watch->add_flag("--raw", *raw, "uncalibrated g (raw counts / LSB per g)");
-    watch->add_flag("--json", o.json, "print the SAMPLE objects");
-    watch->callback([&o, &exit_code, count, rate, raw] { exit_code = cmd_watch(o, *count, *rate, *raw); });
+    watch->add_flag("--alarms", *alarms,
+        "the tilt alarms instead of samples: each limit's state, then each raise and clear");
+    watch->add_flag("--json", o.json, "print the SAMPLE (or ALARM) objects");
+    watch->callback([&o, &exit_code, count, rate, raw, alarms] {
+        if (*alarms && (*rate > 0 || *raw)) {
+            std::fprintf(stderr, "accelctl: --alarms prints no samples: it takes neither --rate nor --raw\n");
+            exit_code = kExitUsage;
+            return;
+        }
+        exit_code = cmd_watch(o, *count, *rate, *raw, *alarms);
+    });
 
     auto* status = app.add_subcommand("status", "sensor state, configuration, counters and calibration");
     status->add_flag("--json", o.json, "print the STATUS object");
