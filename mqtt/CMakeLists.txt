@@ -6,6 +6,7 @@
 pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto>=2.0)
 add_library(acceld_mqtt STATIC
   acceld_link.cpp
+  alarm_payload.cpp
   bridge.cpp
   bridge_config.cpp
   fleet_command.cpp

@@ -110,8 +110,9 @@ int Bridge::run(int signal_fd)
     mqtt_ = std::move(*client);
     log(Priority::kInfo,
         "acceld-mqtt " ACCELD_VERSION ": " + quote(config_.socket) + " -> " + config_.broker.url + " as "
-            + quote(config_.client_id) + ", topics " + config_.prefix + "/{tilt,availability,status} at "
-            + num(config_.rate_hz) + " Hz, QoS " + std::to_string(config_.qos)
+            + quote(config_.client_id) + ", topics " + config_.prefix
+            + "/{tilt,availability,status,alarm} at " + num(config_.rate_hz) + " Hz, QoS "
+            + std::to_string(config_.qos)
             + (config_.homeassistant ? ", Home Assistant discovery under " + config_.discovery_prefix : ""));
     for (const auto& w : config_.broker.warnings)
         log(Priority::kWarning, w);
@@ -263,6 +264,7 @@ void Bridge::broker_lost(const std::string& why, double now)
     }
     outstanding_ = 0;
     availability_sent_.clear();
+    alarm_sent_.clear();
     log(was_connected ? Priority::kInfo : Priority::kDebug,
         "broker " + config_.broker.url + ": " + why + "; next attempt in " + num(delay) + " s");
     if (!broker_ever_connected_ && !was_connected && counters_.broker_connects == 0) {
@@ -304,6 +306,7 @@ void Bridge::on_connack(int code)
                  { config_.client_id, config_.prefix, config_.discovery_prefix, ACCELD_VERSION }))
             publish_retained(d.topic, json_text(d.payload));
     }
+    publish_alarm();
     status_dirty_ = true;
 }
 
@@ -321,8 +324,9 @@ void Bridge::connect_acceld(double now)
         }
         return;
     }
-    // Every sample: the tilt messages carry the mean of what came since the previous one.
-    if (auto w = link_.send({ { "cmd", "watch" }, { "rate_hz", 0 } }); !w) {
+    // Every sample: the tilt messages carry the mean of what came since the previous one. And the tilt
+    // alarms: their states follow the WATCH, then each change.
+    if (auto w = link_.send({ { "cmd", "watch" }, { "rate_hz", 0 }, { "alarms", true } }); !w) {
         acceld_lost(w.error().message(), now);
         return;
     }
@@ -344,6 +348,7 @@ void Bridge::acceld_lost(const std::string& why, double now)
     status_pending_ = false;
     ++counters_.acceld_disconnects;
     sensor_state_ = "unknown";
+    alarms_.clear(); // the states come again with the next WATCH; until then the retained one stands
     const double delay = acceld_backoff_.next();
     next_acceld_attempt_ = now + delay;
     log(Priority::kWarning, "lost acceld: " + why + "; reconnecting in " + num(delay) + " s");
@@ -358,6 +363,15 @@ void Bridge::handle_object(const nlohmann::json& j, double now)
         handle_sample(j, now);
     } else if (cls == "STATUS") {
         handle_status(j);
+    } else if (cls == "WATCH") {
+        if (auto a = j.find("alarms"); a != j.end() && !alarms_.set_limits(*a))
+            ++counters_.bad_alarms;
+        publish_alarm();
+    } else if (cls == "ALARM") {
+        ++counters_.alarms;
+        if (!alarms_.add(j))
+            ++counters_.bad_alarms;
+        publish_alarm();
     } else if (cls == "VERSION") {
         if (j.value("proto_major", 0) != 1)
             acceld_lost(
@@ -498,6 +512,18 @@ void Bridge::publish_availability(bool force)
     availability_sent_ = a;
 }
 
+void Bridge::publish_alarm()
+{
+    // Only what acceld said: before its first WATCH (or after it went away) the retained state stands.
+    if (broker_ != BrokerState::kConnected || !alarms_.known())
+        return;
+    const std::string payload = json_text(alarms_.payload());
+    if (payload == alarm_sent_)
+        return;
+    publish_retained(topics_.alarm, payload);
+    alarm_sent_ = payload;
+}
+
 void Bridge::publish_status()
 {
     if (broker_ != BrokerState::kConnected)
@@ -530,7 +556,8 @@ nlohmann::json Bridge::status_payload() const
                 { "broker_connects", counters_.broker_connects },
                 { "broker_disconnects", counters_.broker_disconnects },
                 { "acceld_connects", counters_.acceld_connects },
-                { "acceld_disconnects", counters_.acceld_disconnects } } },
+                { "acceld_disconnects", counters_.acceld_disconnects }, { "alarms", counters_.alarms },
+                { "bad_alarms", counters_.bad_alarms } } },
     };
 }
 

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mqtt/acceld_link.h"
+#include "mqtt/alarm_payload.h"
 #include "mqtt/backoff.h"
 #include "mqtt/bridge_config.h"
 #include "mqtt/mqtt_client.h"
@@ -36,6 +37,8 @@ struct BridgeCounters {
     uint64_t broker_disconnects = 0;
     uint64_t acceld_connects = 0;
     uint64_t acceld_disconnects = 0;
+    uint64_t alarms = 0; // ALARM objects read from acceld
+    uint64_t bad_alarms = 0; // ALARMs (or WATCH limit lists) of the wrong shape, skipped
 };
 
 class Bridge {
@@ -70,6 +73,7 @@ private:
     void drain();
     void publish_retained(const std::string& topic, const std::string& payload);
     void publish_availability(bool force);
+    void publish_alarm();
     void publish_status();
     nlohmann::json status_payload() const;
     bool fatal_loop_error(int rc);
@@ -87,6 +91,8 @@ private:
     Backoff broker_backoff_;
     Backoff acceld_backoff_;
     TiltAccumulator accumulator_;
+    AlarmBoard alarms_;
+    std::string alarm_sent_; // the <prefix>/alarm payload the broker holds ("" after a new connection)
     RateGate gate_;
     BridgeCounters counters_;
 

@@ -104,6 +104,11 @@ double roll_deg(const std::array<double, 3>& g)
     return std::atan2(g[1], g[2]) * 180.0 / std::numbers::pi;
 }
 
+double inclination_deg(const std::array<double, 3>& g)
+{
+    return std::atan2(std::hypot(g[0], g[1]), g[2]) * 180.0 / std::numbers::pi;
+}
+
 bool TiltAccumulator::add(const nlohmann::json& s)
 {
     if (!s.is_object() || !s.contains("g") || !s.contains("seq") || !s.contains("time")
@@ -146,6 +151,7 @@ nlohmann::json TiltAccumulator::take()
     nlohmann::json j = {
         { "pitch", round_decimals(pitch_deg(g), 3) },
         { "roll", round_decimals(roll_deg(g), 3) },
+        { "inclination", round_decimals(inclination_deg(g), 3) },
         { "g", { round_decimals(g[0], 5), round_decimals(g[1], 5), round_decimals(g[2], 5) } },
         { "g_norm", round_decimals(norm, 5) },
         { "calibrated", n_ > 0 && all_calibrated_ },
@@ -218,6 +224,7 @@ std::vector<DiscoveryConfig> discovery_configs(const DeviceInfo& d)
     };
     sensor("pitch", "Pitch", "pitch", "°", "mdi:angle-acute");
     sensor("roll", "Roll", "roll", "°", "mdi:angle-acute");
+    sensor("inclination", "Inclination", "inclination", "°", "mdi:angle-acute");
     sensor("g_norm", "|g|", "g_norm", "g", "mdi:arrow-collapse-down");
     nlohmann::json cal = base("binary_sensor", "calibrated", "Calibrated");
     cal["value_template"] = "{{ 'ON' if value_json.calibrated else 'OFF' }}";
@@ -225,6 +232,15 @@ std::vector<DiscoveryConfig> discovery_configs(const DeviceInfo& d)
     cal["payload_off"] = "OFF";
     cal["entity_category"] = "diagnostic";
     out.push_back({ d.discovery_prefix + "/binary_sensor/" + node + "/calibrated/config", cal });
+    // On while any tilt limit of acceld's [alarm] is raised; the limits' states as attributes.
+    nlohmann::json alarm = base("binary_sensor", "tilt_alarm", "Tilt alarm");
+    alarm["state_topic"] = topics.alarm;
+    alarm["value_template"] = "{{ 'ON' if value_json.state == 'raised' else 'OFF' }}";
+    alarm["payload_on"] = "ON";
+    alarm["payload_off"] = "OFF";
+    alarm["device_class"] = "problem";
+    alarm["json_attributes_topic"] = topics.alarm;
+    out.push_back({ d.discovery_prefix + "/binary_sensor/" + node + "/tilt_alarm/config", alarm });
     return out;
 }
 

@@ -18,11 +18,13 @@ struct Topics {
         : tilt(prefix + "/tilt")
         , availability(prefix + "/availability")
         , status(prefix + "/status")
+        , alarm(prefix + "/alarm")
     {
     }
     std::string tilt;
     std::string availability;
     std::string status;
+    std::string alarm;
 };
 
 inline constexpr const char* kOnline = "online";
@@ -87,6 +89,8 @@ std::string json_text(const nlohmann::json& j);
 // pitch = atan2(-x, sqrt(y^2 + z^2)), roll = atan2(y, z), in degrees (docs/PROTOCOL.md).
 double pitch_deg(const std::array<double, 3>& g);
 double roll_deg(const std::array<double, 3>& g);
+// The z axis's angle from vertical, atan2(sqrt(x^2 + y^2), z), in degrees (SAMPLE's "inclination").
+double inclination_deg(const std::array<double, 3>& g);
 
 struct DiscoveryConfig {
     std::string topic;
@@ -105,8 +109,9 @@ struct DeviceInfo {
 // share a node id by accident.
 std::string discovery_node_id(const std::string& client_id);
 
-// Home Assistant MQTT discovery: sensors pitch, roll, |g| and a binary_sensor "calibrated", all on one
-// device, retained under <discovery_prefix>/<component>/<node id>/<object>/config.
+// Home Assistant MQTT discovery: sensors pitch, roll, inclination, |g|, and binary_sensors "calibrated"
+// and "tilt_alarm" (on while a tilt limit is raised, from <prefix>/alarm), all on one device, retained under
+// <discovery_prefix>/<component>/<node id>/<object>/config.
 std::vector<DiscoveryConfig> discovery_configs(const DeviceInfo& device);
 
 } // namespace acceld::mqtt

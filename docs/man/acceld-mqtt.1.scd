@@ -18,7 +18,7 @@ see every board in one place. acceld itself never touches the network; only this
 It publishes, under a prefix (default _acceld/<client-id>_):
 
 *<prefix>/tilt*
-	JSON: _pitch_, _roll_ (degrees), _g_ (3 axes, in g), _g_norm_ (|g|), _calibrated_, _seq_ and _time_ of
+	JSON: _pitch_, _roll_, _inclination_ (degrees), _g_ (3 axes, in g), _g_norm_ (|g|), _calibrated_, _seq_ and _time_ of
 	the newest sample, _samples_ (how many). At *--rate*, each message is the *mean* of the samples since
 	the previous one, never a backlog. Not retained.
 
@@ -27,14 +27,19 @@ It publishes, under a prefix (default _acceld/<client-id>_):
 	_offline_ (retained) when acceld is away or sends no sample for 3 s, on a clean stop, and as the MQTT will, which the broker publishes when the board vanishes
 	(1.5 keep-alives after its last packet).
 
+*<prefix>/alarm*
+	JSON, retained, at each change of acceld's tilt alarms (its *[alarm]* limits): _state_ (_raised_ while
+	any limit is, _unknown_, or _clear_), _raised_ (their names) and each limit's angle, threshold, state,
+	value and time.
+
 *<prefix>/status*
 	JSON, retained, on every change and every *status_interval_s*: acceld and sensor state, rates,
 	calibration summary and the bridge's counters (messages published, _dropped_queue_, _lost_in_flight_,
 	reconnections).
 
 With *--homeassistant*, retained discovery configs under
-_homeassistant/sensor/<client-id>/{pitch,roll,g_norm}/config_ and
-_homeassistant/binary_sensor/<client-id>/calibrated/config_, so that the board appears in Home Assistant
+_homeassistant/sensor/<client-id>/{pitch,roll,inclination,g_norm}/config_ and
+_homeassistant/binary_sensor/<client-id>/{calibrated,tilt_alarm}/config_, so that the board appears in Home Assistant
 by itself.
 
 Both connections are kept up with a jittered, doubling backoff. While the broker is away or slow, tilt

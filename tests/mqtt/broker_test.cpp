@@ -110,6 +110,58 @@ TEST(Bridge, PublishesTiltAvailabilityStatusAndDiscovery)
     EXPECT_TRUE(off);
 }
 
+// The tilt alarms reach MQTT: <prefix>/alarm, retained, with every limit's state, published at each
+// change only; with --homeassistant a binary_sensor on it. The simulated board lies about level:
+// roll_max = -60 is beyond it from the first sample, inclination_max = 60 never.
+TEST(Bridge, PublishesTheTiltAlarmRetainedWithItsBinarySensor)
+{
+    TempDir dir("mqtt-alarm");
+    Broker broker(dir);
+    START_BROKER(broker);
+    Subscriber sub(broker.port(), { "acceld/#", "homeassistant/#" });
+    ASSERT_TRUE(sub.wait_connected(5000));
+    Board board("al", broker.url(), { "--rate", "2", "--homeassistant" },
+        "[alarm]\nroll_max = -60.0\ninclination_max = 60.0\nhold_s = 0.5\n");
+    START_BOARD(board);
+    const auto is_raised = [](const Message& m) {
+        const json j = json::parse(m.payload, nullptr, false);
+        return j.is_object() && j.value("state", "") == "raised";
+    };
+    auto raised = sub.wait_for("acceld/al/alarm", 15000, is_raised);
+    ASSERT_TRUE(raised) << board.bridge().log();
+    const json a = parse(*raised);
+    EXPECT_EQ(a["raised"], json::array({ "roll_max" }));
+    EXPECT_EQ(a["limits"]["roll_max"]["state"], "raised");
+    EXPECT_EQ(a["limits"]["roll_max"]["angle"], "roll");
+    EXPECT_DOUBLE_EQ(a["limits"]["roll_max"]["threshold"].get<double>(), -60.0);
+    EXPECT_GT(a["limits"]["roll_max"]["value"].get<double>(), -60.0);
+    EXPECT_EQ(a["limits"]["inclination_max"]["state"], "clear");
+    // The tilt message carries the inclination beside pitch and roll.
+    auto tilt = sub.wait_for("acceld/al/tilt", 5000);
+    ASSERT_TRUE(tilt);
+    EXPECT_NEAR(parse(*tilt)["inclination"].get<double>(), 0, 15) << tilt->payload;
+    sleep_s(1.5);
+    size_t raises = 0;
+    for (const auto& m : sub.on("acceld/al/alarm"))
+        raises += is_raised(m) ? 1 : 0;
+    EXPECT_EQ(raises, 1u) << "published at each change only";
+    // Retained, with its binary_sensor, for a subscriber that comes later.
+    Subscriber late(broker.port(), { "acceld/#", "homeassistant/#" });
+    ASSERT_TRUE(late.wait_connected(5000));
+    auto kept = late.wait_for("acceld/al/alarm", 3000);
+    ASSERT_TRUE(kept);
+    EXPECT_TRUE(kept->retained);
+    EXPECT_EQ(parse(*kept)["state"], "raised");
+    auto d = late.wait_for("homeassistant/binary_sensor/al/tilt_alarm/config", 3000);
+    ASSERT_TRUE(d);
+    const json config = parse(*d);
+    EXPECT_EQ(config["state_topic"], "acceld/al/alarm");
+    EXPECT_EQ(config["device_class"], "problem");
+    auto incl = late.wait_for("homeassistant/sensor/al/inclination/config", 3000);
+    ASSERT_TRUE(incl);
+    EXPECT_EQ(parse(*incl)["value_template"], "{{ value_json.inclination }}");
+}
+
 TEST(Bridge, BrokerDownAtStartIsWaitedFor)
 {
     TempDir dir("mqtt-late-broker");

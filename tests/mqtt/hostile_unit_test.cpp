@@ -266,9 +266,10 @@ TEST(HostileDiscovery, PayloadsUseTodaysKeysOnly)
     static const std::set<std::string> sensor_keys = { "availability_topic", "default_entity_id", "device",
         "icon", "name", "origin", "payload_available", "payload_not_available", "state_class", "state_topic",
         "suggested_display_precision", "unique_id", "unit_of_measurement", "value_template" };
-    static const std::set<std::string> binary_keys = { "availability_topic", "default_entity_id", "device",
-        "entity_category", "icon", "name", "origin", "payload_available", "payload_not_available",
-        "payload_off", "payload_on", "state_topic", "unique_id", "value_template" };
+    static const std::set<std::string> binary_keys
+        = { "availability_topic", "default_entity_id", "device", "device_class", "entity_category", "icon",
+              "json_attributes_topic", "name", "origin", "payload_available", "payload_not_available",
+              "payload_off", "payload_on", "state_topic", "unique_id", "value_template" };
     static const std::set<std::string> device_keys
         = { "identifiers", "manufacturer", "model", "name", "sw_version" };
     // Home Assistant's entity id: [a-z0-9_], no leading, trailing or doubled _.
@@ -292,7 +293,7 @@ TEST(HostileDiscovery, PayloadsUseTodaysKeysOnly)
             EXPECT_EQ(c.payload["origin"]["name"], "acceld-mqtt");
             EXPECT_TRUE(c.payload["origin"]["sw_version"].is_string());
         }
-        EXPECT_EQ(defaults.size(), 4u);
+        EXPECT_EQ(defaults.size(), 6u);
     }
 }
 
@@ -306,7 +307,7 @@ TEST(HostileTilt, NumbersCarryTheirDecimalsOnly)
     const std::regex g_re(R"(-?\d+(\.\d{1,5})?)");
     const std::regex angle_re(R"(-?\d+(\.\d{1,3})?)");
     const std::regex time_re(R"(\d+(\.\d{1,6})?)");
-    const std::regex field_re(R"re("(g|g_norm|pitch|roll|time)":(\[[^\]]*\]|[^,}]*))re");
+    const std::regex field_re(R"re("(g|g_norm|pitch|roll|inclination|time)":(\[[^\]]*\]|[^,}]*))re");
     uint64_t state = 12345;
     auto next = [&] {
         state = state * 6364136223846793005ULL + 1442695040888963407ULL;
@@ -340,7 +341,7 @@ TEST(HostileTilt, NumbersCarryTheirDecimalsOnly)
                 EXPECT_TRUE(std::regex_match(value, angle_re)) << text;
             }
         }
-        ASSERT_EQ(fields, 5) << text;
+        ASSERT_EQ(fields, 6) << text;
     }
     EXPECT_EQ(json_text(json { { "a", 0.41749 }, { "b", -0.0 }, { "c", 1.0 }, { "d", 0.00001 } }),
         R"({"a":0.41749,"b":0.0,"c":1.0,"d":0.00001})");

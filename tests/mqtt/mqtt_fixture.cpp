@@ -377,12 +377,22 @@ void Subscriber::clear()
 
 // ----- Board --------------------------------------------------------------------------------------
 
-Board::Board(const std::string& id, const std::string& broker_url, std::vector<std::string> extra_args)
+namespace {
+hardening::DaemonOptions with_config(const std::string& toml)
+{
+    hardening::DaemonOptions o;
+    o.config_toml = toml;
+    return o;
+}
+} // namespace
+
+Board::Board(const std::string& id, const std::string& broker_url, std::vector<std::string> extra_args,
+    const std::string& acceld_toml)
     : id_(id)
     , broker_url_(broker_url)
     , extra_(std::move(extra_args))
     , dir_("mqtt-" + id)
-    , daemon_(dir_)
+    , daemon_(dir_, with_config(acceld_toml))
 {
 }
 

@@ -126,7 +126,9 @@ private:
 // acceld --simulate (the hardening harness) and acceld-mqtt on it, in one directory.
 class Board {
 public:
-    Board(const std::string& id, const std::string& broker_url, std::vector<std::string> extra_args);
+    // `acceld_toml`: acceld's configuration file, when the case needs one.
+    Board(const std::string& id, const std::string& broker_url, std::vector<std::string> extra_args,
+        const std::string& acceld_toml = "");
     bool start(std::string& error);
     bool start_bridge(std::string& error);
     const std::string& id() const { return id_; }

@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "mqtt/alarm_payload.h"
 #include "mqtt/backoff.h"
 #include "mqtt/bridge_config.h"
 #include "mqtt/fleet_view.h"
@@ -178,6 +179,8 @@ TEST(TiltAccumulator, MeanOfTheBlockWithTheNewestSeqAndTime)
     EXPECT_NEAR(m["g"][2].get<double>(), 1.0, 1e-9);
     EXPECT_NEAR(m["pitch"].get<double>(), std::atan2(-0.1, 1.0) * 180 / M_PI, 1e-3);
     EXPECT_NEAR(m["roll"].get<double>(), 0.0, 1e-9);
+    // The angle of the mean's z from vertical, as SAMPLE's "inclination" is of each sample.
+    EXPECT_NEAR(m["inclination"].get<double>(), std::atan2(0.1, 1.0) * 180 / M_PI, 1e-3);
     EXPECT_NEAR(m["g_norm"].get<double>(), std::sqrt(1.01), 1e-5);
     EXPECT_EQ(m["seq"], 11);
     EXPECT_NEAR(m["time"].get<double>(), 1.8e9 + 1.025, 1e-6);
@@ -303,11 +306,13 @@ void check_discovery_common(const json& p, const std::string& prefix)
     static const std::set<std::string> allowed = { "name", "unique_id", "default_entity_id", "state_topic",
         "availability_topic", "payload_available", "payload_not_available", "device", "origin",
         "value_template", "unit_of_measurement", "state_class", "suggested_display_precision", "icon",
-        "payload_on", "payload_off", "entity_category" };
+        "payload_on", "payload_off", "entity_category", "device_class", "json_attributes_topic" };
     for (const auto& [k, v] : p.items())
         EXPECT_TRUE(allowed.count(k)) << "field " << k << " is not in Home Assistant's schema";
     ASSERT_TRUE(p["state_topic"].is_string());
-    EXPECT_EQ(p["state_topic"], prefix + "/tilt");
+    // The tilt alarm's state is its own retained topic; every other entity reads the tilt message.
+    const bool alarm = p["unique_id"].get<std::string>().ends_with("_tilt_alarm");
+    EXPECT_EQ(p["state_topic"], prefix + (alarm ? "/alarm" : "/tilt"));
     EXPECT_EQ(p["availability_topic"], prefix + "/availability");
     EXPECT_EQ(p["payload_available"], "online");
     EXPECT_EQ(p["payload_not_available"], "offline");
@@ -330,7 +335,7 @@ void check_discovery_common(const json& p, const std::string& prefix)
 TEST(Discovery, ConfigsMatchHomeAssistantsSchema)
 {
     const auto configs = discovery_configs({ "pi.lab-3", "acceld/pi.lab-3", "homeassistant", "0.1.0" });
-    ASSERT_EQ(configs.size(), 4u);
+    ASSERT_EQ(configs.size(), 6u);
     std::set<std::string> unique_ids;
     std::set<std::string> seen;
     const std::regex topic_re(R"(homeassistant/(sensor|binary_sensor)/[a-zA-Z0-9_-]+/[a-zA-Z0-9_-]+/config)");
@@ -349,14 +354,16 @@ TEST(Discovery, ConfigsMatchHomeAssistantsSchema)
             EXPECT_EQ(c.payload["payload_off"], "OFF");
         }
     }
-    EXPECT_EQ(unique_ids.size(), 4u);
+    EXPECT_EQ(unique_ids.size(), 6u);
     // "." is not a node id's: the node id is pi_lab-3 and a hash of "pi.lab-3".
     const std::string node = discovery_node_id("pi.lab-3");
     EXPECT_EQ(node.rfind("pi_lab-3_", 0), 0u) << node;
     EXPECT_TRUE(seen.count("homeassistant/sensor/" + node + "/pitch/config"));
     EXPECT_TRUE(seen.count("homeassistant/sensor/" + node + "/roll/config"));
     EXPECT_TRUE(seen.count("homeassistant/sensor/" + node + "/g_norm/config"));
+    EXPECT_TRUE(seen.count("homeassistant/sensor/" + node + "/inclination/config"));
     EXPECT_TRUE(seen.count("homeassistant/binary_sensor/" + node + "/calibrated/config"));
+    EXPECT_TRUE(seen.count("homeassistant/binary_sensor/" + node + "/tilt_alarm/config"));
     for (const auto& c : configs) {
         const std::string tpl = c.payload["value_template"];
         if (c.topic.find("/pitch/") != std::string::npos) {
@@ -370,7 +377,80 @@ TEST(Discovery, ConfigsMatchHomeAssistantsSchema)
         if (c.topic.find("/calibrated/") != std::string::npos) {
             EXPECT_EQ(tpl, "{{ 'ON' if value_json.calibrated else 'OFF' }}");
         }
+        if (c.topic.find("/tilt_alarm/") != std::string::npos) {
+            EXPECT_EQ(c.payload["state_topic"], "acceld/pi.lab-3/alarm");
+            EXPECT_EQ(c.payload["json_attributes_topic"], "acceld/pi.lab-3/alarm");
+            EXPECT_EQ(c.payload["device_class"], "problem");
+            EXPECT_EQ(tpl, "{{ 'ON' if value_json.state == 'raised' else 'OFF' }}");
+        }
     }
+}
+
+// ----- the alarm payload ------------------------------------------------------------------------------
+
+TEST(AlarmBoard, StatesEveryLimitAndWhetherAnyIsRaised)
+{
+    AlarmBoard b;
+    EXPECT_EQ(b.payload()["state"], "unknown") << "nothing known before acceld's WATCH";
+    ASSERT_TRUE(b.set_limits(json::array({ "pitch_max", "inclination_max" })));
+    json p = b.payload();
+    EXPECT_EQ(p["state"], "unknown");
+    EXPECT_EQ(p["limits"]["pitch_max"]["angle"], "pitch");
+    EXPECT_EQ(p["limits"]["inclination_max"]["state"], "unknown");
+    // The states acceld sends on subscribing, then a raise.
+    ASSERT_TRUE(b.add(
+        json { { "class", "ALARM" }, { "limit", "pitch_max" }, { "angle", "pitch" }, { "threshold", 5.0 },
+            { "state", "clear" }, { "change", false }, { "seq", 1 }, { "time", 1.8e9 }, { "value", 0.25 } }));
+    ASSERT_TRUE(b.add(json { { "class", "ALARM" }, { "limit", "inclination_max" }, { "angle", "inclination" },
+        { "threshold", 10.0 }, { "state", "clear" }, { "change", false } }));
+    EXPECT_EQ(b.payload()["state"], "clear");
+    EXPECT_EQ(b.payload()["raised"], json::array());
+    ASSERT_TRUE(b.add(json { { "class", "ALARM" }, { "limit", "pitch_max" }, { "angle", "pitch" },
+        { "threshold", 5.0 }, { "state", "raised" }, { "change", true }, { "seq", 99 },
+        { "time", 1.8e9 + 2.5 }, { "value", 5.1234 } }));
+    p = b.payload();
+    EXPECT_EQ(p["state"], "raised");
+    EXPECT_EQ(p["raised"], json::array({ "pitch_max" }));
+    EXPECT_DOUBLE_EQ(p["limits"]["pitch_max"]["value"].get<double>(), 5.123);
+    EXPECT_DOUBLE_EQ(p["limits"]["pitch_max"]["threshold"].get<double>(), 5.0);
+    EXPECT_FALSE(p["limits"]["inclination_max"].contains("value")) << "its state came without a sample";
+    // acceld gone: unknown again until the next WATCH; a WATCH without limits is clear.
+    b.clear();
+    EXPECT_EQ(b.payload()["state"], "unknown");
+    ASSERT_TRUE(b.set_limits(json::array()));
+    EXPECT_EQ(b.payload(),
+        (json { { "state", "clear" }, { "raised", json::array() }, { "limits", json::object() } }));
+}
+
+TEST(AlarmBoard, AMalformedAlarmOrLimitListIsRefusedAndChangesNothing)
+{
+    AlarmBoard b;
+    EXPECT_FALSE(b.set_limits(json { { "pitch_max", true } }));
+    EXPECT_FALSE(b.set_limits(json::array({ "pitch_max", 3 })));
+    EXPECT_FALSE(b.set_limits(json::array({ "yaw_max" })));
+    EXPECT_FALSE(b.known());
+    ASSERT_TRUE(b.set_limits(json::array({ "roll_min" })));
+    const json before = b.payload();
+    const json good = { { "limit", "roll_min" }, { "threshold", -5.0 }, { "state", "raised" },
+        { "value", -6.0 }, { "time", 1.8e9 } };
+    for (const json& bad :
+        {
+            json("ALARM"),
+            json { { "threshold", -5.0 }, { "state", "raised" } },
+            json {
+                { "limit", "pitch_max" }, { "threshold", 5.0 }, { "state", "raised" } }, // not in the WATCH
+            json { { "limit", "roll_min" }, { "threshold", "x" }, { "state", "raised" } },
+            json { { "limit", "roll_min" }, { "threshold", -5.0 }, { "state", "on" } },
+            json { { "limit", "roll_min" }, { "threshold", -5.0 }, { "state", "raised" }, { "value", "-6" } },
+            json { { "limit", "roll_min" }, { "threshold", 1e300 }, { "state", "raised" } },
+            json {
+                { "limit", "roll_min" }, { "threshold", -5.0 }, { "state", "raised" }, { "time", -1e300 } },
+        }) {
+        EXPECT_FALSE(b.add(bad)) << bad.dump();
+        EXPECT_EQ(b.payload(), before) << bad.dump();
+    }
+    EXPECT_TRUE(b.add(good));
+    EXPECT_EQ(b.payload()["state"], "raised");
 }
 
 } // namespace
