@@ -223,10 +223,16 @@ Result<PreparedData> prepare(const Recording& rec, const CalibrationOptions& opt
         for (const StaticInterval& iv : data.analysis.intervals)
             data.analysis.still_samples += iv.count;
     }
+    size_t still = 0;
+    for (const StaticInterval& iv : a.intervals)
+        still += iv.end - iv.begin;
+    data.static_samples.reserve(still);
+    data.means.reserve(a.intervals.size());
     for (const StaticInterval& iv : a.intervals) {
         data.means.add(iv.mean, static_cast<double>(iv.count));
         for (size_t i = iv.begin; i < iv.end; ++i)
             data.static_samples.add(rec.h[i], 1.0);
+        data.static_samples.end_run();
     }
     if (a.intervals.empty())
         return refuse(rec.source + ": none of the captured poses is usable (saturated): " + kPoseAdvice);

@@ -39,7 +39,19 @@ std::vector<const char*> parameter_names(Gauge gauge);
 // interval mean has the interval's sample count.
 struct FitPoints {
     std::vector<double> x, y, z, w;
+    // Where each run of samples of one still pose ends (indices, ascending). Levenberg-Marquardt steers by
+    // the runs' moments; empty: every point is its own run. Runs never change a result, only how fast
+    // it is reached.
+    std::vector<size_t> runs;
     size_t size() const { return x.size(); }
+    void end_run() { runs.push_back(size()); }
+    void reserve(size_t n)
+    {
+        x.reserve(n);
+        y.reserve(n);
+        z.reserve(n);
+        w.reserve(n);
+    }
     void add(const Vec3& h, double weight)
     {
         x.push_back(h.x());

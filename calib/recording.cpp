@@ -8,6 +8,8 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <optional>
 
 #include <fcntl.h>
@@ -77,12 +79,82 @@ char guess_delimiter(std::string_view line)
     return ' ';
 }
 
+// The common decimal form, [+-]digits[.digits][(e|E)[+-]digits], with at most 19 significant digits:
+// when the digits make an integer m <= 2^53 and the power of ten is within 10^22, both are exact doubles
+// and one multiplication or division rounds m x 10^e correctly (Clinger's fast path), as from_chars
+// would. Returns the end of the number, or nullptr when the text is not in that form or m is too large
+// (the caller then asks from_chars).
+const char* fast_decimal(const char* p, const char* end, double& value)
+{
+    static constexpr double kPowers[] = { 1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12,
+        1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22 };
+    bool negative = false;
+    if (p < end && (*p == '-' || *p == '+')) {
+        negative = *p == '-';
+        ++p;
+    }
+    uint64_t m = 0;
+    int digits = 0, exponent = 0;
+    bool any = false;
+    for (; p < end && *p >= '0' && *p <= '9'; ++p) {
+        any = true;
+        if (m == 0 && *p == '0')
+            continue;
+        if (++digits > 19)
+            return nullptr;
+        m = 10 * m + static_cast<uint64_t>(*p - '0');
+    }
+    if (p < end && *p == '.') {
+        ++p;
+        const char* fraction = p;
+        for (; p < end && *p >= '0' && *p <= '9'; ++p) {
+            --exponent;
+            if (m == 0 && *p == '0')
+                continue;
+            if (++digits > 19)
+                return nullptr;
+            m = 10 * m + static_cast<uint64_t>(*p - '0');
+        }
+        if (p == fraction)
+            return nullptr;
+        any = true;
+    }
+    if (!any)
+        return nullptr;
+    if (p < end && (*p == 'e' || *p == 'E')) {
+        ++p;
+        bool minus = false;
+        if (p < end && (*p == '-' || *p == '+')) {
+            minus = *p == '-';
+            ++p;
+        }
+        int e = 0;
+        const char* first = p;
+        for (; p < end && *p >= '0' && *p <= '9' && e < 10000; ++p)
+            e = 10 * e + (*p - '0');
+        if (p == first || (p < end && *p >= '0' && *p <= '9'))
+            return nullptr;
+        exponent += minus ? -e : e;
+    }
+    if (m > (uint64_t { 1 } << 53) || exponent < -22 || exponent > 22)
+        return nullptr;
+    const double v = static_cast<double>(m);
+    value = exponent < 0 ? v / kPowers[-exponent] : v * kPowers[exponent];
+    if (negative)
+        value = -value;
+    return p;
+}
+
 std::optional<double> to_number(std::string_view field, bool decimal_comma = false)
 {
     field = trim(field);
     if (!field.empty() && field.front() == '+')
         field.remove_prefix(1);
     double value = 0;
+    // from_chars takes no '+' (one was stripped above), fast_decimal would.
+    if (!field.empty() && field.front() != '+'
+        && fast_decimal(field.data(), field.data() + field.size(), value) == field.data() + field.size())
+        return value;
     char buf[64];
     if (decimal_comma && field.find(',') != std::string_view::npos && field.size() < sizeof buf) {
         std::copy(field.begin(), field.end(), buf);
@@ -93,6 +165,60 @@ std::optional<double> to_number(std::string_view field, bool decimal_comma = fal
     if (ec != std::errc() || end != field.data() + field.size() || field.empty())
         return std::nullopt;
     return value;
+}
+
+// A data line whose fields are all in the common decimal form, read without splitting it first: the
+// values of the columns in `column` (field indices of t, x, y, z). False for anything else (a field in
+// another form, too few fields, a decimal comma), which the general path then reads or reports.
+bool fast_line(std::string_view line, char delimiter, bool decimal_comma, const std::array<int, 4>& column,
+    size_t needed_fields, std::array<double, 4>& values)
+{
+    if (decimal_comma)
+        return false;
+    const char* p = line.data();
+    const char* const end = p + line.size();
+    for (size_t field = 0; field < needed_fields; ++field) {
+        const char* token_end = nullptr;
+        const char* token = p;
+        int role = -1;
+        for (int r = 0; r < 4; ++r)
+            if (column[static_cast<size_t>(r)] == static_cast<int>(field))
+                role = r;
+        if (delimiter == ' ') {
+            while (token < end && (*token == ' ' || *token == '\t' || *token == '\r'))
+                ++token;
+            if (role >= 0) { // one pass: the number ends where its field does
+                double value = 0;
+                p = fast_decimal(token, end, value);
+                if (!p || (p < end && *p != ' ' && *p != '\t' && *p != '\r'))
+                    return false;
+                values[static_cast<size_t>(role)] = value;
+                continue;
+            }
+            token_end = token;
+            while (token_end < end && *token_end != ' ' && *token_end != '\t' && *token_end != '\r')
+                ++token_end;
+            p = token_end;
+        } else {
+            token_end
+                = static_cast<const char*>(std::memchr(token, delimiter, static_cast<size_t>(end - token)));
+            if (!token_end)
+                token_end = end;
+            p = token_end < end ? token_end + 1 : end;
+            if (token_end == end && field + 1 < needed_fields)
+                return false;
+            const std::string_view t = trim(std::string_view(token, static_cast<size_t>(token_end - token)));
+            token = t.data();
+            token_end = t.data() + t.size();
+        }
+        if (role < 0)
+            continue;
+        double value = 0;
+        if (token == token_end || fast_decimal(token, token_end, value) != token_end)
+            return false;
+        values[static_cast<size_t>(role)] = value;
+    }
+    return true;
 }
 
 bool looks_numeric(const std::vector<std::string_view>& fields, bool decimal_comma)
@@ -254,20 +380,33 @@ Result<Recording> parse_recording(std::string_view text, std::string_view source
                             + quoted_excerpt(fields.empty() ? std::string_view() : fields.front(), 20));
                 if (!unit.empty())
                     rec.units = parse_units(unit);
+                if (column[0] >= 0)
+                    rec.t.reserve(rec.h.capacity());
                 layout_known = true;
                 needed_fields = static_cast<size_t>(*std::max_element(column.begin(), column.end())) + 1;
                 continue;
             }
+            if (column[0] >= 0)
+                rec.t.reserve(rec.h.capacity());
             layout_known = true;
             needed_fields = static_cast<size_t>(*std::max_element(column.begin(), column.end())) + 1;
         }
 
+        std::array<double, 4> v {};
+        if (fast_line(content, delimiter, decimal_comma, column, needed_fields, v)) {
+            if (column[0] >= 0) {
+                if (!rec.t.empty() && !(v[0] >= rec.t.back()))
+                    return line_error(source, line_no, "time goes backwards");
+                rec.t.push_back(v[0]);
+            }
+            rec.h.emplace_back(v[1], v[2], v[3]);
+            continue;
+        }
         split(content, delimiter, fields);
         if (fields.size() < needed_fields)
             return line_error(source, line_no,
                 "expected at least " + std::to_string(needed_fields) + " columns, found "
                     + std::to_string(fields.size()));
-        std::array<double, 4> v {};
         for (size_t role = 0; role < 4; ++role) {
             if (column[role] < 0)
                 continue;
@@ -305,7 +444,8 @@ Result<Recording> load_recording(const std::string& path)
         return Error(EINVAL, path + ": empty file");
     // Mapped rather than read: no zero-fill and no copy of a file that is parsed once.
     const size_t size = file->size();
-    void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, file->fd(), 0);
+    // Populated at once: one call instead of a page fault per 4 KiB as the parser walks the text.
+    void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, file->fd(), 0);
     if (map == MAP_FAILED)
         return Error::from_errno(errno, "mapping " + path);
     struct Unmapper {

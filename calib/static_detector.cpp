@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <map>
 #include <optional>
@@ -12,7 +13,8 @@
 namespace acceld::calib {
 namespace {
 
-double quantile(std::vector<double> values, double q)
+// Reorders `values` (a scratch buffer).
+double quantile(std::vector<double>& values, double q)
 {
     if (values.empty())
         return 0;
@@ -22,7 +24,10 @@ double quantile(std::vector<double> values, double q)
 }
 
 // Saturation from the data: an axis' extreme value that occurs far more often than the value next to
-// it is a clipped plateau (a Gaussian tail thins out towards the extreme, a clip piles up).
+// it is a clipped plateau (a Gaussian tail thins out towards the extreme, a clip piles up), unless the
+// other two axes stand still with it: a clip holds one axis at the range's end while the others keep
+// moving or scattering, a pose whose noise is below the data's resolution (noise-free, or far below one
+// count) holds all three.
 void mark_pileups(const Recording& rec, std::vector<bool>& mask)
 {
     const size_t n = rec.size();
@@ -62,10 +67,19 @@ void mark_pileups(const Recording& rec, std::vector<bool>& mask)
             const double extreme = upper ? hi : lo;
             const size_t at = counts[extreme];
             const size_t inside = next_inside(extreme, upper);
-            if (at >= 5 && at > 3 * inside && at > n / 1000)
-                for (size_t i = 0; i < n; ++i)
-                    if (rec.h[i](axis) == extreme)
-                        mask[i] = true;
+            if (!(at >= 5 && at > 3 * inside && at > n / 1000))
+                continue;
+            size_t frozen = 0;
+            for (size_t i = 1; i < n; ++i)
+                if (rec.h[i](axis) == extreme && rec.h[i - 1](axis) == extreme
+                    && rec.h[i]((axis + 1) % 3) == rec.h[i - 1]((axis + 1) % 3)
+                    && rec.h[i]((axis + 2) % 3) == rec.h[i - 1]((axis + 2) % 3))
+                    ++frozen;
+            if (2 * frozen > at)
+                continue;
+            for (size_t i = 0; i < n; ++i)
+                if (rec.h[i](axis) == extreme)
+                    mask[i] = true;
         }
     }
 }
@@ -117,36 +131,75 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
     out.saturated
         = static_cast<size_t>(std::count(out.saturated_mask.begin(), out.saturated_mask.end(), true));
 
-    // Prefix sums of values relative to the first sample (keeps 32768-offset counts well conditioned), and
-    // of saturated samples, so that a window holding one is never still.
+    // Prefix sums of values relative to the first sample (keeps 32768-offset counts well conditioned), for
+    // the means of windows and intervals; of saturated samples, when there are any, so that a window
+    // holding one is never still.
     const Vec3 origin = rec.h[0];
-    std::vector<Vec3> s1(n + 1, Vec3::Zero()), s2(n + 1, Vec3::Zero());
-    std::vector<size_t> sat(n + 1, 0);
-    for (size_t i = 0; i < n; ++i) {
-        const Vec3 d = rec.h[i] - origin;
-        s1[i + 1] = s1[i] + d;
-        s2[i + 1] = s2[i] + d.cwiseProduct(d);
+    std::vector<Vec3> s1(n + 1, Vec3::Zero());
+    for (size_t i = 0; i < n; ++i)
+        s1[i + 1] = s1[i] + (rec.h[i] - origin);
+    std::vector<uint32_t> sat(out.saturated > 0 ? n + 1 : 0, 0);
+    for (size_t i = 0; i + 1 < sat.size(); ++i)
         sat[i + 1] = sat[i] + (out.saturated_mask[i] ? 1 : 0);
-    }
-    auto variance = [&](size_t a, size_t b) { // sum over axes of the variance of samples [a, b)
+    // Sum over axes of the variance of samples [a, b), about their own mean (exact zero when still).
+    auto variance = [&](size_t a, size_t b) {
         const double m = static_cast<double>(b - a);
-        const Vec3 mean = (s1[b] - s1[a]) / m;
-        return std::max(0.0, ((s2[b] - s2[a]) / m - mean.cwiseProduct(mean)).sum());
+        const Vec3 mean = origin + (s1[b] - s1[a]) / m;
+        double sum = 0;
+        for (size_t i = a; i < b; ++i)
+            sum += (rec.h[i] - mean).squaredNorm();
+        return sum / m;
     };
 
-    // Variance of every window [s, s + window).
+    // Variance of every window [s, s + window), from sums over the window slid along (a prefix sum of
+    // squares would carry the whole recording's magnitude into every window: its rounding, not the data,
+    // would then set the variance of a noise-free hold). The sums start again from the samples every 256
+    // windows, so that rounding does not accumulate.
     const size_t w = out.window;
     const size_t starts = n - w + 1;
     std::vector<double> wv(starts);
-    for (size_t s = 0; s < starts; ++s)
-        wv[s] = variance(s, s + w);
+    {
+        Vec3 sum = Vec3::Zero(), sq = Vec3::Zero();
+        const double m = static_cast<double>(w);
+        for (size_t s = 0; s < starts; ++s) {
+            if (s % 256 == 0) {
+                sum.setZero();
+                sq.setZero();
+                for (size_t i = s; i < s + w; ++i) {
+                    const Vec3 d = rec.h[i] - origin;
+                    sum += d;
+                    sq += d.cwiseProduct(d);
+                }
+            } else {
+                const Vec3 in = rec.h[s + w - 1] - origin, gone = rec.h[s - 1] - origin;
+                sum += in - gone;
+                sq += in.cwiseProduct(in) - gone.cwiseProduct(gone);
+            }
+            const Vec3 mean = sum / m;
+            wv[s] = std::max(0.0, (sq / m - mean.cwiseProduct(mean)).sum());
+        }
+    }
 
     // White noise from first differences: var(h[i+1] - h[i]) = 2 var(noise); the median makes it blind to
-    // the few large steps of motion. median(chi^2_1) = 0.4549. The quantisation step is the smallest
-    // change between samples: values that toggle by one step are still, however small the step.
+    // the few large steps of motion. median(chi^2_1) = 0.4549.
+    // The data's resolution: on each axis the smallest change between samples (the quantisation step of
+    // counts: values that toggle by one step are still, however small the step), and never less than
+    // kMinResolution of the largest axis' range (2 ug of a +-1 g span: what doubles written by a program,
+    // or counts averaged far below one count, can resolve). Every threshold below stays at or above it, so
+    // noise-free recordings keep their poses.
+    constexpr double kMinResolution = 1e-6;
+    double range = 0;
+    for (int axis = 0; axis < 3; ++axis) {
+        double lo = rec.h[0](axis), hi = lo;
+        for (const Vec3& h : rec.h) {
+            lo = std::min(lo, h(axis));
+            hi = std::max(hi, h(axis));
+        }
+        range = std::max(range, hi - lo);
+    }
     std::vector<double> diffs;
     diffs.reserve(n);
-    double step_sq = 0;
+    double resolution_sq = 0;
     for (int axis = 0; axis < 3; ++axis) {
         diffs.clear();
         double step = std::numeric_limits<double>::infinity();
@@ -157,8 +210,8 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
                 step = std::min(step, std::abs(d));
         }
         out.noise_variance += quantile(diffs, 0.5) / (2 * 0.4549);
-        if (std::isfinite(step))
-            step_sq += step * step;
+        const double r = std::max(std::isfinite(step) ? step : 0.0, kMinResolution * range);
+        resolution_sq += r * r;
     }
 
     double base = 0;
@@ -170,7 +223,8 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
             return Error(EINVAL, rec.source + ": the initial still period is shorter than one window");
         base = variance(0, end);
     } else {
-        base = quantile(wv, options.quantile);
+        diffs.assign(wv.begin(), wv.end()); // wv is needed in order below
+        base = quantile(diffs, options.quantile);
     }
     // A window of w samples has 3 (w - 1) degrees of freedom: with few samples (low rates) its variance
     // scatters widely, and a multiple of a low quantile must reach the high tail of still windows.
@@ -183,14 +237,8 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
     if (out.noise_variance > 0)
         out.threshold
             = std::min(out.threshold, options.max_noise_ratio * options.max_noise_ratio * out.noise_variance);
-    // Quantised data whose noise is below one step: a still window toggles between neighbouring values.
-    out.threshold = std::max(out.threshold, step_sq);
-
-    // Exactly still data has a zero variance that rounding in the prefix sums turns into a few ulps.
-    double extent = 0;
-    for (size_t k = 1; k <= n; ++k)
-        extent = std::max(extent, (s1[k] - s1[k - 1]).squaredNorm());
-    out.threshold = std::max(out.threshold, 1e-12 * std::max(extent, 1.0));
+    // Noise below the resolution: a still window toggles between neighbouring values, or not at all.
+    out.threshold = std::max(out.threshold, resolution_sq);
 
     // An interval is a chain of overlapping still windows, and covers every sample of them: a hold of
     // three samples at 1 Hz is one window, and a sample near a hold's end is still even though the window
@@ -199,27 +247,32 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
     // by noise alone, |d|^2 ~ (2 sigma^2 / half) chi^2_3, here held under chi^2_3 = 50 (p ~ 1e-10: a long
     // recording has millions of overlapping windows).
     const size_t half = w / 2;
-    const double noise_total = std::max(out.noise_variance, step_sq);
+    const double noise_total = std::max(out.noise_variance, resolution_sq);
     const double max_trend_sq = 50.0 * 2.0 * (noise_total / 3.0) / static_cast<double>(half);
     auto trend_sq = [&](size_t k) {
         return ((s1[k + w] - s1[k + w - half]) - (s1[k + half] - s1[k])).squaredNorm()
             / static_cast<double>(half * half);
     };
     std::vector<char> still(starts);
-    std::vector<double> still_variances;
+    std::vector<double>& still_variances = diffs; // its room is free again
+    still_variances.clear();
     for (size_t k = 0; k < starts; ++k) {
-        still[k] = wv[k] <= out.threshold && sat[k + w] == sat[k]
+        still[k] = wv[k] <= out.threshold && (sat.empty() || sat[k + w] == sat[k])
             && (noise_total == 0 || trend_sq(k) <= max_trend_sq);
         if (still[k])
             still_variances.push_back(wv[k]);
     }
     // Samples at an interval's ends that stand out from it by more than about 4 sigma are the start of a
     // move. Sigma comes from the still windows themselves (first differences overstate it at low rates,
-    // where most differences span a move).
+    // where most differences span a move), and is at least the resolution.
     const double still_noise
         = quantile(still_variances, 0.5) * static_cast<double>(w) / static_cast<double>(w - 1);
-    const double trim_sq = 6.0 * std::max(still_noise, step_sq);
+    const double trim_sq = 6.0 * std::max(still_noise, resolution_sq);
     auto add_interval = [&](size_t i, size_t j) {
+        // Two chains that overlap but disagree leave a gap between them, and a third chain may start
+        // inside it: nothing is left for that interval.
+        if (j <= i)
+            return;
         auto mean_of
             = [&](size_t a, size_t b) { return Vec3(origin + (s1[b] - s1[a]) / static_cast<double>(b - a)); };
         while (j - i > out.min_length && trim_sq > 0) {
@@ -238,9 +291,13 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
         iv.end = j;
         iv.count = j - i;
         const double m = static_cast<double>(iv.count);
-        const Vec3 mean = (s1[j] - s1[i]) / m;
-        iv.mean = origin + mean;
-        iv.spread = ((s2[j] - s2[i]) / m - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt();
+        iv.mean = origin + (s1[j] - s1[i]) / m;
+        Vec3 sq = Vec3::Zero();
+        for (size_t k = i; k < j; ++k) {
+            const Vec3 e = rec.h[k] - iv.mean;
+            sq += e.cwiseProduct(e);
+        }
+        iv.spread = (sq / m).cwiseSqrt();
         out.still_samples += iv.count;
         out.intervals.push_back(iv);
     };

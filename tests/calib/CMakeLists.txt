@@ -15,7 +15,9 @@ add_executable(calib_tests
   calibration_health_test.cpp
   noise_report_test.cpp
   reading_test.cpp
-  pose_design_test.cpp)
+  pose_design_test.cpp
+  least_squares_test.cpp
+  noise_free_test.cpp)
 target_link_libraries(calib_tests PRIVATE acceld_calib acceld_sim GTest::gtest_main)
 target_compile_definitions(calib_tests PRIVATE ACCELD_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 gtest_discover_tests(calib_tests TEST_PREFIX "calib." DISCOVERY_TIMEOUT 60)

@@ -1,5 +1,11 @@
 // SPDX-License-Identifier: MIT
 // Recording loader: layouts, header names, units hints and the errors for bad input.
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -161,6 +167,70 @@ TEST(Recording, UnitsNamesRoundTrip)
         EXPECT_EQ(parse_units(units_name(u)), u);
     EXPECT_EQ(parse_units("LSB"), Units::kCounts);
     EXPECT_EQ(parse_units("furlongs"), Units::kUnknown);
+}
+
+// Numbers in the common decimal forms are read on a fast path: each must be the double from_chars gives,
+// bit for bit, whatever its form (fixed, exponent, integers, signs, many digits, tiny and huge), in blank-
+// and comma-separated files alike.
+TEST(Recording, EveryDecimalFormReadsAsFromCharsDoes)
+{
+    std::mt19937_64 rng(17);
+    std::uniform_real_distribution<double> unit(-1.0, 1.0);
+    std::uniform_int_distribution<int> decade(-30, 30), pick(0, 6);
+    std::vector<std::string> tokens;
+    for (int i = 0; i < 30000; ++i) {
+        const double v = unit(rng) * std::pow(10.0, decade(rng));
+        char buf[64];
+        switch (pick(rng)) {
+        case 0:
+            std::snprintf(buf, sizeof buf, "%.7e", v);
+            break;
+        case 1:
+            std::snprintf(buf, sizeof buf, "%.17g", v);
+            break;
+        case 2:
+            std::snprintf(buf, sizeof buf, "%.6f", v);
+            break;
+        case 3:
+            std::snprintf(buf, sizeof buf, "%lld", static_cast<long long>(v * 1e6) % 100000);
+            break;
+        case 4:
+            std::snprintf(buf, sizeof buf, "%.3E", v);
+            break;
+        case 5:
+            std::snprintf(buf, sizeof buf, "%.25f", v);
+            break;
+        default:
+            std::snprintf(buf, sizeof buf, "%.19g", v);
+            break;
+        }
+        tokens.emplace_back(buf);
+    }
+    tokens.insert(tokens.end(),
+        { "0", "-0", "0.0", "-0.000", "9007199254740993", "9007199254740992.0", "1e22", "1e23", "4.9e-324",
+            "1.7976931348623157e308", "+12.5", "123456789012345678901" });
+    for (const char delimiter : { ' ', ',' }) {
+        std::string text = "t,x,y,z\n";
+        if (delimiter == ' ')
+            text.clear();
+        for (size_t i = 0; i + 2 < tokens.size(); i += 3)
+            text += std::to_string(i) + delimiter + tokens[i] + delimiter + tokens[i + 1] + delimiter
+                + tokens[i + 2] + "\n";
+        auto r = parse_recording(text, "numbers");
+        ASSERT_TRUE(r.ok()) << r.error().message();
+        ASSERT_EQ(r->size(), tokens.size() / 3);
+        for (size_t i = 0; i + 2 < tokens.size(); i += 3) {
+            for (int k = 0; k < 3; ++k) {
+                std::string_view f = tokens[i + static_cast<size_t>(k)];
+                if (f.front() == '+')
+                    f.remove_prefix(1);
+                double expected = 0;
+                std::from_chars(f.data(), f.data() + f.size(), expected);
+                EXPECT_EQ(std::bit_cast<uint64_t>(r->h[i / 3](k)), std::bit_cast<uint64_t>(expected))
+                    << tokens[i + static_cast<size_t>(k)];
+            }
+        }
+    }
 }
 
 } // namespace
