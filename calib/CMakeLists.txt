@@ -13,6 +13,7 @@ add_library(acceld_calib STATIC
   pose_design.cpp
   reading.cpp
   coefficients_file.cpp
+  physical_errors.cpp
   svg_report.cpp
   allan_deviation.cpp
   calibration_health.cpp

@@ -603,6 +603,14 @@ Result<CalibrationResult> calibrate(const Recording& recording, const Calibratio
     return fit(data.value(), options);
 }
 
+std::vector<PhysicalError> physical_standard_errors(const CalibrationResult& fit)
+{
+    std::vector<bool> fitted;
+    for (const ParameterState state : fit.parameter_states)
+        fitted.push_back(state == ParameterState::kFitted);
+    return physical_errors(fit.parameter_names, fit.standard_errors, fitted, fit.raw_per_g);
+}
+
 CoefficientsFile to_coefficients_file(const CalibrationResult& fit, const SensorIdentity& sensor,
     int64_t created_unix_s, size_t poses_if_unknown)
 {
@@ -617,6 +625,7 @@ CoefficientsFile to_coefficients_file(const CalibrationResult& fit, const Sensor
     file.poses = fit.poses > 0 ? fit.poses : poses_if_unknown;
     file.units = std::string(units_name(fit.units == Units::kUnknown ? Units::kCounts : fit.units));
     file.coefficients = fit.coefficients;
+    file.standard_errors = physical_standard_errors(fit);
     return file;
 }
 

@@ -12,6 +12,7 @@
 
 #include "calib/coefficients_file.h"
 #include "calib/model.h"
+#include "calib/physical_errors.h"
 #include "calib/pso.h"
 #include "calib/recording.h"
 #include "calib/static_detector.h"
@@ -132,6 +133,9 @@ struct MagnitudeStats {
     double mean = 0, std = 0, rms_error = 0;
 };
 MagnitudeStats magnitude_stats(const FitPoints& points, const Coefficients& c);
+
+// The fit's standard errors of its fitted parameters in mg, ppm and mrad (calib/physical_errors.h).
+std::vector<PhysicalError> physical_standard_errors(const CalibrationResult& fit);
 
 // The coefficient file for a fit of counts made on `sensor` (a DEVID the daemon never read is written as
 // the ADXL345's), created at `created_unix_s`. The daemon's calibration controller and `accelctl fit

@@ -129,6 +129,8 @@ std::string to_json_text(const CoefficientsFile& f)
         matrix.push_back({ f.coefficients.K(r, 0), f.coefficients.K(r, 1), f.coefficients.K(r, 2) });
     j["matrix"] = matrix;
     j["bias"] = { f.coefficients.b.x(), f.coefficients.b.y(), f.coefficients.b.z() };
+    if (!f.standard_errors.empty())
+        j["standard_errors_physical"] = physical_errors_json(f.standard_errors);
     return j.dump(2) + "\n";
 }
 
@@ -150,7 +152,7 @@ Result<CoefficientsFile> parse_coefficients(std::string_view text, std::string_v
         return bad(source, "(top level)", "expected an object");
     if (auto s = check_keys(j, source, "",
             { "format", "version", "sensor", "created", "method", "residual_g", "samples", "poses", "units",
-                "matrix", "bias" });
+                "matrix", "bias", "standard_errors_physical" });
         !s)
         return s.error();
 
@@ -303,6 +305,12 @@ Result<CoefficientsFile> parse_coefficients(std::string_view text, std::string_v
         if (!v)
             return v.error();
         f.coefficients.b(static_cast<int>(i)) = *v;
+    }
+    if (const auto se = j.find("standard_errors_physical"); se != j.end()) {
+        auto errors = parse_physical_errors(*se, "standard_errors_physical");
+        if (!errors)
+            return Error(EINVAL, std::string(source) + ": " + errors.error().message());
+        f.standard_errors = std::move(errors.value());
     }
     const auto sv = f.coefficients.K.jacobiSvd().singularValues();
     const double cond = sv(2) > 0 ? sv(0) / sv(2) : std::numeric_limits<double>::infinity();

@@ -6,8 +6,10 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "calib/model.h"
+#include "calib/physical_errors.h"
 #include "calib/reading.h"
 #include "common/regular_file.h"
 #include "common/status.h"
@@ -34,6 +36,9 @@ struct CoefficientsFile {
     size_t poses = 0; // distinct still orientations
     std::string units = "counts"; // of h in g = K (h - b): "counts", "g" or "m/s^2"
     Coefficients coefficients;
+    // The fit's standard errors in mg, ppm and mrad, written as "standard_errors_physical" when known
+    // (optional: a file without them loads as before).
+    std::vector<PhysicalError> standard_errors;
 };
 
 std::string iso8601_utc(int64_t unix_seconds);

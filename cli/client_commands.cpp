@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "calib/coefficients_file.h"
+#include "calib/physical_errors.h"
 #include "cli/exit_codes.h"
 #include "protocol/client_connection.h"
 #include "protocol/protocol.h"
@@ -445,16 +446,7 @@ int cmd_calibrate(
                 j->value("applied", false) ? "applied" : "computed (dry run, not applied)",
                 fit.value("method", "?").c_str(), fit.value("poses", 0), num(fit, "mag_std_before_g"),
                 num(fit, "mag_std_after_g"), num(fit, "rms_g"));
-            if (fit.contains("standard_errors")) {
-                std::printf("standard errors (condition %.3g):", num(fit, "condition"));
-                for (const auto& [name, value] : fit["standard_errors"].items())
-                    std::printf(" %s %.3g", name.c_str(), value.get<double>());
-                const json states = fit.value("parameter_states", json::object());
-                for (const auto& [name, state] : states.items())
-                    if (state != "fitted")
-                        std::printf(" %s %s", name.c_str(), state.get<std::string>().c_str());
-                std::printf("\n");
-            }
+            std::printf("%s", calib::describe_standard_errors(fit).c_str());
             if (!j->value("path", "").empty())
                 std::printf("Saved to %s\n", j->value("path", "").c_str());
             if (fit.contains("warnings")) {
@@ -485,6 +477,7 @@ void print_calibration(const json& c)
         std::printf("  K[%zu] = %+.6e %+.6e %+.6e    b[%zu] = %+.3f\n", r, c["matrix"][r][0].get<double>(),
             c["matrix"][r][1].get<double>(), c["matrix"][r][2].get<double>(), r, c["bias"][r].get<double>());
     }
+    std::printf("%s", calib::describe_standard_errors(c).c_str());
 }
 
 int cmd_calibration(const ClientOptions& o, const std::string& action, const std::string& file)

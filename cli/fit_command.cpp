@@ -10,10 +10,12 @@
 #include <string>
 #include <vector>
 
+#include <malloc.h>
 #include <nlohmann/json.hpp>
 
 #include "calib/calibrator.h"
 #include "calib/coefficients_file.h"
+#include "calib/physical_errors.h"
 #include "calib/svg_report.h"
 #include "cli/exit_codes.h"
 #include "common/regular_file.h"
@@ -98,14 +100,9 @@ void print_summary(const calib::PreparedData& data, const calib::CalibrationResu
         "  b = [ % .6f  % .6f  % .6f ]\n", r.coefficients.b.x(), r.coefficients.b.y(), r.coefficients.b.z());
     std::printf("std |g|: %.5f g before, %.5f g after; RMS(|g| - 1) %.5f g; fitness O(p) %.4e g^2\n",
         r.mag_std_before, r.mag_std_after, r.rms, r.fitness);
-    std::printf("standard errors (Jacobian rank %d of %d):", r.jacobian_rank, r.parameters);
-    for (size_t i = 0; i < r.standard_errors.size() && i < r.parameter_names.size(); ++i) {
-        if (i < r.parameter_states.size() && r.parameter_states[i] != calib::ParameterState::kFitted)
-            std::printf(" %s %s", r.parameter_names[i],
-                std::string(calib::parameter_state_name(r.parameter_states[i])).c_str());
-        else
-            std::printf(" %s %.3g", r.parameter_names[i], r.standard_errors[i]);
-    }
+    std::printf("%s", calib::describe_standard_errors(result_json(r)).c_str());
+    std::printf(
+        "Jacobian rank %d of %d, condition %.3g", r.jacobian_rank, r.parameters, r.parameter_condition);
     if (r.parameters > r.jacobian_rank)
         std::printf("; %d combinations undetermined", r.parameters - r.jacobian_rank);
     std::printf("\n%s\n",
@@ -145,17 +142,10 @@ void print_comparison(const std::vector<std::pair<calib::Method, Result<calib::C
     for (const auto& [method, result] : rows) {
         if (!result.ok())
             continue;
-        std::printf("%-13s", std::string(calib::method_name(method)).c_str());
-        std::string held;
-        for (size_t i = 0; i < result->parameter_names.size() && i < result->standard_errors.size(); ++i) {
-            if (i < result->parameter_states.size()
-                && result->parameter_states[i] != calib::ParameterState::kFitted)
-                held += std::string(held.empty() ? "" : ", ") + result->parameter_names[i];
-            else
-                std::printf(" %s %.2g", result->parameter_names[i], result->standard_errors[i]);
-        }
-        if (!held.empty())
-            std::printf("; held: %s", held.c_str());
+        std::string line = calib::describe_standard_errors(result_json(result.value()));
+        if (!line.empty())
+            line.pop_back();
+        std::printf("%-13s %s", std::string(calib::method_name(method)).c_str(), line.c_str());
         if (result->parameters > result->jacobian_rank)
             std::printf(
                 "; undetermined: %d combinations (the rotation)", result->parameters - result->jacobian_rank);
@@ -167,6 +157,11 @@ void print_comparison(const std::vector<std::pair<calib::Method, Result<calib::C
 
 int run_fit(const FitArgs& args)
 {
+    // The recording, detection's arrays and the fit's samples are each a few MiB, allocated and freed in
+    // turn: kept in the heap, freed memory serves the next phase instead of going back to the kernel and
+    // being faulted in again page by page (a few milliseconds of a 50k-sample fit on a virtual machine).
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
     auto rec = calib::load_recording(args.input);
     if (!rec) {
         std::fprintf(stderr, "accelctl fit: %s\n", rec.error().message().c_str());

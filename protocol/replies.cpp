@@ -23,7 +23,7 @@ json file_fields(const calib::CoefficientsFile& f)
 {
     const auto& K = f.coefficients.K;
     const auto& b = f.coefficients.b;
-    return {
+    json j = {
         { "method", f.method },
         { "created", f.created },
         { "residual_g", f.residual_g },
@@ -38,6 +38,9 @@ json file_fields(const calib::CoefficientsFile& f)
                 { "range_g", f.sensor.range_g }, { "full_resolution", f.sensor.full_resolution },
                 { "lsb_per_g", f.sensor.lsb_per_g } } },
     };
+    if (!f.standard_errors.empty())
+        j["standard_errors_physical"] = calib::physical_errors_json(f.standard_errors);
+    return j;
 }
 
 // Name -> value for the parameters that have one (as accelctl fit --json writes them).
@@ -65,6 +68,7 @@ void add_parameter_errors(json& j, const calib::CalibrationResult& fit)
     }
     j["standard_errors"] = se;
     j["parameter_states"] = states;
+    j["standard_errors_physical"] = calib::physical_errors_json(calib::physical_standard_errors(fit));
 }
 
 namespace {

@@ -17,6 +17,7 @@ add_executable(calib_tests
   reading_test.cpp
   pose_design_test.cpp
   least_squares_test.cpp
+  physical_errors_test.cpp
   noise_free_test.cpp)
 target_link_libraries(calib_tests PRIVATE acceld_calib acceld_sim GTest::gtest_main)
 target_compile_definitions(calib_tests PRIVATE ACCELD_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
