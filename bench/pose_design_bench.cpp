@@ -77,6 +77,31 @@ calib::ErrorTargets reached(const Run& r)
     return t;
 }
 
+// The worst standard error of all nine in mg at 1 g (bias in mg; scale and cross terms relative, x 1000):
+// the error a reading can take from one parameter, the measure the default targets share (1 mg each).
+double worst_mg(const calib::ErrorTargets& t)
+{
+    return 1e3 * std::max({ t.bias_g, t.scale, t.cross });
+}
+
+struct Tally {
+    std::vector<size_t> poses;
+    int met = 0;
+    int fewer_than_fixed = 0;
+};
+
+void summary(const char* what, const Tally& tally)
+{
+    std::vector<size_t> v = tally.poses;
+    std::sort(v.begin(), v.end());
+    double mean = 0;
+    for (size_t x : v)
+        mean += static_cast<double>(x);
+    std::printf("  %-34s | %3zu %6zu %7.2f %4zu | %2d of %zu | %2d of %zu\n", what, v.front(),
+        v[v.size() / 2], mean / static_cast<double>(v.size()), v.back(), tally.met, v.size(),
+        tally.fewer_than_fixed, v.size());
+}
+
 } // namespace
 
 void compare(double noise_factor, double capture_s)
@@ -85,10 +110,13 @@ void compare(double noise_factor, double capture_s)
     std::printf(
         "\n%d simulated ADXL345s (paper-like errors, %.0fx the datasheet noise at %d Hz), %.1f s captures\n",
         kSensors, noise_factor, kRateHz, g_capture_s);
-    std::printf("%-6s | %-28s | %-22s | %-22s\n", "sensor", "fixed 12: bias mg scale% cross%",
-        "adaptive, same errors", "adaptive, default");
-    std::vector<size_t> same, deflt;
-    std::vector<double> fixed_ratio;
+    constexpr calib::PoseCriterion kCriteria[] = { calib::PoseCriterion::kDOptimal,
+        calib::PoseCriterion::kAOptimal, calib::PoseCriterion::kEOptimal, calib::PoseCriterion::kWorstError };
+    // Per criterion: poses to reach the fixed twelve's worst error (all nine alike), and its worst per class.
+    Tally worst_tally[4], class_tally[4], default_tally[4];
+    std::vector<double> fixed_worst;
+    std::printf("%-6s | %-31s | %-6s | poses to the fixed twelve's worst error: D / A / E / worst-error\n",
+        "sensor", "fixed 12: bias mg scale% cross%", "worst");
     for (int k = 0; k < kSensors; ++k) {
         const uint64_t seed = 1000 + static_cast<uint64_t>(k);
         sim::ErrorModel model = sim::ErrorModel::paper_like(seed);
@@ -98,46 +126,55 @@ void compare(double noise_factor, double capture_s)
         fixed.lsb_per_g = 256;
         fixed.poses = 12;
         const Run f = run_session(fixed, model, seed);
-        const calib::ErrorTargets t = reached(f);
+        const calib::ErrorTargets per_class = reached(f);
+        const double w = worst_mg(per_class);
+        fixed_worst.push_back(w);
+        const calib::ErrorTargets uniform { w * 1e-3, w * 1e-3, w * 1e-3 };
+        std::printf("%-6d | %8.3f %8.4f %8.4f      | %6.3f |", k, per_class.bias_g * 1e3,
+            per_class.scale * 100, per_class.cross * 100, w);
+        for (int c = 0; c < 4; ++c) {
+            daemon::SessionOptions adaptive = fixed;
+            adaptive.adaptive = true;
+            adaptive.criterion = kCriteria[c];
+            adaptive.poses = 26;
+            adaptive.min_poses = 9; // no floor beyond what determines the parameters: the design alone
+            adaptive.targets = uniform;
+            const Run a = run_session(adaptive, model, seed);
+            const bool met = calib::meets_targets(a.estimate, a.standard_errors, uniform);
+            worst_tally[c].poses.push_back(a.poses);
+            worst_tally[c].met += met ? 1 : 0;
+            worst_tally[c].fewer_than_fixed += met && a.poses < 12 ? 1 : 0;
+            std::printf(" %2zu%s", a.poses, met ? " " : "*");
 
-        daemon::SessionOptions adaptive = fixed;
-        adaptive.adaptive = true;
-        adaptive.poses = 26;
-        adaptive.min_poses = 9; // no floor beyond what determines the parameters: the design alone
-        adaptive.targets = t;
-        const Run a = run_session(adaptive, model, seed);
+            adaptive.targets = per_class;
+            const Run b = run_session(adaptive, model, seed);
+            const bool met_b = calib::meets_targets(b.estimate, b.standard_errors, per_class);
+            class_tally[c].poses.push_back(b.poses);
+            class_tally[c].met += met_b ? 1 : 0;
+            class_tally[c].fewer_than_fixed += met_b && b.poses < 12 ? 1 : 0;
 
-        daemon::SessionOptions by_default = fixed;
-        by_default.adaptive = true;
-        const Run d = run_session(by_default, model, seed);
-        const std::vector<double> rel = calib::relative_errors(d.estimate, d.standard_errors);
-        double worst = 0;
-        for (size_t i = 0; i < rel.size(); ++i)
-            worst = std::max(worst,
-                rel[i]
-                    / (i < 3        ? by_default.targets.bias_g
-                            : i < 6 ? by_default.targets.scale
-                                    : by_default.targets.cross));
-        std::printf("%-6d | %8.3f %8.4f %8.4f    | %2zu poses%s | %2zu poses, worst %.2f of target\n", k,
-            t.bias_g * 1e3, t.scale * 100, t.cross * 100, a.poses,
-            calib::meets_targets(a.estimate, a.standard_errors, t) ? "  (met)     " : "  (not met) ", d.poses,
-            worst);
-        same.push_back(a.poses);
-        deflt.push_back(d.poses);
+            daemon::SessionOptions by_default = fixed;
+            by_default.adaptive = true;
+            by_default.criterion = kCriteria[c];
+            const Run d = run_session(by_default, model, seed);
+            default_tally[c].poses.push_back(d.poses);
+            default_tally[c].met
+                += calib::meets_targets(d.estimate, d.standard_errors, by_default.targets) ? 1 : 0;
+            default_tally[c].fewer_than_fixed += d.poses < 12 ? 1 : 0;
+        }
+        std::printf("\n");
     }
-    const auto summary = [](std::vector<size_t> v) {
-        std::sort(v.begin(), v.end());
-        double mean = 0;
-        for (size_t x : v)
-            mean += static_cast<double>(x);
-        std::printf("min %zu, median %zu, mean %.2f, max %zu", v.front(), v[v.size() / 2],
-            mean / static_cast<double>(v.size()), v.back());
-    };
-    std::printf("adaptive poses for the fixed twelve's standard errors: ");
-    summary(same);
-    std::printf("\nadaptive poses for the default targets (1 mg, 0.1 %%, 1 mrad; at least 10): ");
-    summary(deflt);
-    std::printf("\n");
+    std::sort(fixed_worst.begin(), fixed_worst.end());
+    std::printf(
+        "fixed twelve's worst standard error: %.3f to %.3f mg at 1 g (* : target not met by 26 poses)\n",
+        fixed_worst.front(), fixed_worst.back());
+    std::printf("  %-34s | min median  mean  max | met      | fewer than 12\n", "criterion, targets");
+    for (int c = 0; c < 4; ++c) {
+        const std::string name(calib::pose_criterion_name(kCriteria[c]));
+        summary((name + ", fixed 12's worst error").c_str(), worst_tally[c]);
+        summary((name + ", fixed 12's worst per class").c_str(), class_tally[c]);
+        summary((name + ", default targets (10 to 12)").c_str(), default_tally[c]);
+    }
 }
 
 int main()

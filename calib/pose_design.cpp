@@ -106,25 +106,85 @@ int d_optimal_next(const Eigen::MatrixXd& information, const Coefficients& c,
     const std::vector<Eigen::Vector3d>& candidates, const std::vector<bool>& available, double samples,
     double sigma_g)
 {
-    // In physical units (D = diag(units)): the log det moves by a constant, the choice not at all, and
-    // the prior reads as what it is (1 g of bias, 100 % of scale).
+    return next_pose(PoseCriterion::kDOptimal, information, c, candidates, available, samples, sigma_g);
+}
+
+std::string_view pose_criterion_name(PoseCriterion criterion)
+{
+    switch (criterion) {
+    case PoseCriterion::kDOptimal:
+        return "d-optimal";
+    case PoseCriterion::kAOptimal:
+        return "a-optimal";
+    case PoseCriterion::kEOptimal:
+        return "e-optimal";
+    case PoseCriterion::kWorstError:
+        break;
+    }
+    return "worst-error";
+}
+
+std::optional<PoseCriterion> parse_pose_criterion(std::string_view name)
+{
+    for (PoseCriterion c : { PoseCriterion::kDOptimal, PoseCriterion::kAOptimal, PoseCriterion::kEOptimal,
+             PoseCriterion::kWorstError })
+        if (name == pose_criterion_name(c))
+            return c;
+    return std::nullopt;
+}
+
+int next_pose(PoseCriterion criterion, const Eigen::MatrixXd& information, const Coefficients& c,
+    const std::vector<Eigen::Vector3d>& candidates, const std::vector<bool>& available, double samples,
+    double sigma_g, const ErrorTargets& targets)
+{
+    // In physical units (D = diag(units)) with the prior there: 1 g of bias, 100 % of scale. The D-optimal
+    // choice does not depend on units; the others are taken in units of the targets.
     const Eigen::VectorXd u = units_of(c);
-    const Eigen::MatrixXd prior = Eigen::MatrixXd::Identity(kParameters, kParameters);
-    const Eigen::MatrixXd base = prior + u.asDiagonal() * information * u.asDiagonal();
+    Vec9 t;
+    t << targets.bias_g, targets.bias_g, targets.bias_g, targets.scale, targets.scale, targets.scale,
+        targets.cross, targets.cross, targets.cross;
+    const Mat9 base = Mat9::Identity() + Mat9(u.asDiagonal() * information * u.asDiagonal());
+    // Score: higher is better; `complete` (every parameter determined) ranks first where it matters.
+    struct Score {
+        bool complete = false;
+        double value = -std::numeric_limits<double>::infinity();
+    };
+    const bool needs_complete
+        = criterion == PoseCriterion::kEOptimal || criterion == PoseCriterion::kWorstError;
     int best = -1;
-    double best_logdet = -std::numeric_limits<double>::infinity();
+    Score best_score;
     for (size_t k = 0; k < candidates.size(); ++k) {
         if (k < available.size() && !available[k])
             continue;
-        const Eigen::MatrixXd m
-            = base + u.asDiagonal() * pose_information(c, candidates[k], samples, sigma_g) * u.asDiagonal();
-        const Eigen::LLT<Eigen::MatrixXd> llt(m);
-        if (llt.info() != Eigen::Success)
-            continue;
-        const double logdet = 2 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
+        const Eigen::MatrixXd fk = pose_information(c, candidates[k], samples, sigma_g);
+        const Mat9 m = base + Mat9(u.asDiagonal() * fk * u.asDiagonal());
+        Score score;
+        if (criterion == PoseCriterion::kDOptimal) {
+            const Eigen::LLT<Mat9> llt(m);
+            if (llt.info() != Eigen::Success)
+                continue;
+            score.value = 2 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
+        } else {
+            const Mat9 mt = t.asDiagonal() * m * t.asDiagonal();
+            const Eigen::LLT<Mat9> llt(mt);
+            if (llt.info() != Eigen::Success)
+                continue;
+            const Mat9 cov = llt.solve(Mat9::Identity());
+            score.complete = needs_complete && design_standard_errors(information + fk).has_value();
+            if (criterion == PoseCriterion::kAOptimal || !score.complete)
+                score.value = -cov.trace();
+            else if (criterion == PoseCriterion::kEOptimal)
+                score.value
+                    = Eigen::SelfAdjointEigenSolver<Mat9>(mt, Eigen::EigenvaluesOnly).eigenvalues()(0);
+            else
+                score.value = -cov.diagonal().maxCoeff();
+        }
         // A relative margin keeps the choice deterministic across rounding: a candidate must win clearly.
-        if (best < 0 || logdet > best_logdet + 1e-9 * std::abs(best_logdet)) {
-            best_logdet = logdet;
+        const bool better = best < 0 || (score.complete && !best_score.complete)
+            || (score.complete == best_score.complete
+                && score.value > best_score.value + 1e-9 * std::abs(best_score.value));
+        if (better) {
+            best_score = score;
             best = static_cast<int>(k);
         }
     }

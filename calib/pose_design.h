@@ -5,6 +5,7 @@
 #pragma once
 
 #include <optional>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -46,5 +47,27 @@ std::optional<std::vector<double>> design_standard_errors(const Eigen::MatrixXd&
 int d_optimal_next(const Eigen::MatrixXd& information, const Coefficients& c,
     const std::vector<Eigen::Vector3d>& candidates, const std::vector<bool>& available, double samples,
     double sigma_g);
+
+// How the next pose is chosen, each measure taken on the information in units of the targets (a
+// standard error of 1 is one target) with the same weak prior as d_optimal_next:
+//   kDOptimal   the largest det (the joint confidence ellipsoid's volume, the generalised variance);
+//   kAOptimal   the smallest trace of the covariance (the sum of the squared errors);
+//   kEOptimal   the largest smallest eigenvalue (the worst combination of the parameters);
+//   kWorstError the smallest worst standard error of one parameter, sqrt(max diag F^-1).
+// kEOptimal and kWorstError need F to determine every parameter: while no candidate completes it, they
+// rank by the trace (as kAOptimal), and a candidate that completes it beats one that does not.
+enum class PoseCriterion { kDOptimal, kAOptimal, kEOptimal, kWorstError };
+std::string_view pose_criterion_name(PoseCriterion criterion); // "d-optimal", "a-optimal", ...
+std::optional<PoseCriterion> parse_pose_criterion(std::string_view name);
+
+// The adaptive session's criterion: of the four, the one that reached the fixed twelve's worst standard
+// error in the fewest poses over 20 simulated sensors (bench/pose_design_bench.cpp, docs/CALIBRATION.md).
+inline constexpr PoseCriterion kDefaultPoseCriterion = PoseCriterion::kWorstError;
+
+// The candidate (index into `candidates`, among those `available`) that the criterion ranks best; -1 when
+// none is available. Deterministic: a candidate must win by a relative margin, ties go to the first.
+int next_pose(PoseCriterion criterion, const Eigen::MatrixXd& information, const Coefficients& c,
+    const std::vector<Eigen::Vector3d>& candidates, const std::vector<bool>& available, double samples,
+    double sigma_g, const ErrorTargets& targets = {});
 
 } // namespace acceld::calib

@@ -424,8 +424,8 @@ void CalibrationSession::update_design()
     for (size_t i = 0; i < covered_.size(); ++i)
         available[i] = !covered_[i];
     const double period_s = typical_period_ns_ > 0 ? static_cast<double>(typical_period_ns_) / 1e9 : 0.01;
-    adaptive_next_
-        = calib::d_optimal_next(info, estimate_, dirs, available, options_.capture_s / period_s, sigma_g_);
+    adaptive_next_ = calib::next_pose(options_.criterion, info, estimate_, dirs, available,
+        options_.capture_s / period_s, sigma_g_, options_.targets);
 }
 
 calib::Recording session_recording(const std::vector<CapturedPose>& poses, int rate_hz)

@@ -22,9 +22,11 @@ namespace acceld::daemon {
 
 struct SessionOptions {
     int poses = 12; // guided mode: how many distinct poses to capture (adaptive: the most)
-    // Adaptive (guided): the six faces, then the D-optimal pose among those left (calib/pose_design.h),
-    // until every standard error meets `targets` (not before `min_poses`) or `poses` are captured.
+    // Adaptive (guided): the six faces, then the pose among those left that `criterion` ranks best
+    // (calib/pose_design.h), until every standard error meets `targets` (not before `min_poses`) or `poses`
+    // are captured.
     bool adaptive = false;
+    calib::PoseCriterion criterion = calib::kDefaultPoseCriterion;
     int min_poses = 10; // the nine parameters determined, and one pose more to check the fit against
     calib::ErrorTargets targets;
     bool free = false; // free mode: whatever still poses come within `duration_s`
