@@ -4,9 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
-#include <map>
 #include <optional>
 #include <utility>
 
@@ -35,38 +35,39 @@ void mark_pileups(const Recording& rec, std::vector<bool>& mask)
         // Quantised data whose noise is below one step repeats its values, at a quiet pose on an axis'
         // extreme as much as anywhere: a repeated extreme says nothing there.
         size_t repeats = 0;
-        for (size_t i = 1; i < n; ++i)
-            repeats += rec.h[i](axis) == rec.h[i - 1](axis) ? 1 : 0;
+        double lo = rec.h[0](axis), hi = lo;
+        for (size_t i = 0; i < n; ++i) {
+            const double v = rec.h[i](axis);
+            repeats += i > 0 && v == rec.h[i - 1](axis) ? 1 : 0;
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
+        }
         if (2 * repeats > n)
             continue;
-        std::map<double, size_t> counts;
-        double lo = rec.h[0](axis), hi = lo;
+        // How often each extreme occurs, and the next distinct value inside each with its count.
+        size_t at_lo = 0, at_hi = 0, inside_lo = 0, inside_hi = 0;
+        double next_lo = hi, next_hi = lo;
         for (const Vec3& h : rec.h) {
-            lo = std::min(lo, h(axis));
-            hi = std::max(hi, h(axis));
-        }
-        for (const Vec3& h : rec.h)
-            if (h(axis) <= lo || h(axis) >= hi)
-                ++counts[h(axis)];
-        // Count of the next distinct value inside each extreme.
-        auto next_inside = [&](double extreme, bool upper) {
-            double best = upper ? lo : hi;
-            size_t c = 0;
-            for (const Vec3& h : rec.h) {
-                const double v = h(axis);
-                if (upper ? (v < extreme && v > best) : (v > extreme && v < best)) {
-                    best = v;
-                    c = 1;
-                } else if (v == best) {
-                    ++c;
-                }
+            const double v = h(axis);
+            at_lo += v == lo ? 1 : 0;
+            at_hi += v == hi ? 1 : 0;
+            if (v < hi && v > next_hi) {
+                next_hi = v;
+                inside_hi = 1;
+            } else if (v == next_hi) {
+                ++inside_hi;
             }
-            return c;
-        };
+            if (v > lo && v < next_lo) {
+                next_lo = v;
+                inside_lo = 1;
+            } else if (v == next_lo) {
+                ++inside_lo;
+            }
+        }
         for (const bool upper : { false, true }) {
             const double extreme = upper ? hi : lo;
-            const size_t at = counts[extreme];
-            const size_t inside = next_inside(extreme, upper);
+            const size_t at = upper ? at_hi : at_lo;
+            const size_t inside = upper ? inside_hi : inside_lo;
             if (!(at >= 5 && at > 3 * inside && at > n / 1000))
                 continue;
             size_t frozen = 0;
@@ -188,24 +189,21 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
     // or counts averaged far below one count, can resolve). Every threshold below stays at or above it, so
     // noise-free recordings keep their poses.
     constexpr double kMinResolution = 1e-6;
-    double range = 0;
-    for (int axis = 0; axis < 3; ++axis) {
-        double lo = rec.h[0](axis), hi = lo;
-        for (const Vec3& h : rec.h) {
-            lo = std::min(lo, h(axis));
-            hi = std::max(hi, h(axis));
-        }
-        range = std::max(range, hi - lo);
+    Vec3 lo = rec.h[0], hi = lo;
+    for (const Vec3& h : rec.h) {
+        lo = lo.cwiseMin(h);
+        hi = hi.cwiseMax(h);
     }
+    const double range = (hi - lo).maxCoeff();
     std::vector<double> diffs;
     diffs.reserve(n);
     double resolution_sq = 0;
     for (int axis = 0; axis < 3; ++axis) {
-        diffs.clear();
+        diffs.resize(n - 1);
         double step = std::numeric_limits<double>::infinity();
         for (size_t i = 1; i < n; ++i) {
             const double d = rec.h[i](axis) - rec.h[i - 1](axis);
-            diffs.push_back(d * d);
+            diffs[i - 1] = d * d;
             if (d != 0)
                 step = std::min(step, std::abs(d));
         }
@@ -275,10 +273,18 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
             return;
         auto mean_of
             = [&](size_t a, size_t b) { return Vec3(origin + (s1[b] - s1[a]) / static_cast<double>(b - a)); };
+        // A hold that does not scatter at all (noise-free data, or noise far below the resolution) repeats
+        // one value exactly (in three quarters of its samples or more), and an end sample off it, by however
+        // little, is already the move: kept, it would bias the mean (a smooth move leaves its hold by less
+        // than the resolution floor at 3200 Hz).
+        const Vec3 held = rec.h[i + (j - i) / 2];
+        const auto repeats = std::count_if(rec.h.begin() + static_cast<std::ptrdiff_t>(i),
+            rec.h.begin() + static_cast<std::ptrdiff_t>(j), [&](const Vec3& h) { return h == held; });
+        const bool exact = 4 * static_cast<size_t>(repeats) >= 3 * (j - i);
         while (j - i > out.min_length && trim_sq > 0) {
             const Vec3 mean = mean_of(i, j);
-            const bool head = (rec.h[i] - mean).squaredNorm() > trim_sq;
-            const bool tail = (rec.h[j - 1] - mean).squaredNorm() > trim_sq;
+            const bool head = exact ? rec.h[i] != held : (rec.h[i] - mean).squaredNorm() > trim_sq;
+            const bool tail = exact ? rec.h[j - 1] != held : (rec.h[j - 1] - mean).squaredNorm() > trim_sq;
             if (!head && !tail)
                 break;
             i += head ? 1 : 0;
@@ -291,7 +297,13 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
         iv.end = j;
         iv.count = j - i;
         const double m = static_cast<double>(iv.count);
-        iv.mean = origin + (s1[j] - s1[i]) / m;
+        // Summed afresh about one of its samples: the running sums carry the rounding of every sample
+        // before the interval (1e-11 of a noise-free hold's mean at 3200 Hz), deviations only their own.
+        const Vec3 ref = rec.h[i + (j - i) / 2];
+        Vec3 deviation = Vec3::Zero();
+        for (size_t k = i; k < j; ++k)
+            deviation += rec.h[k] - ref;
+        iv.mean = ref + deviation / m;
         Vec3 sq = Vec3::Zero();
         for (size_t k = i; k < j; ++k) {
             const Vec3 e = rec.h[k] - iv.mean;
