@@ -94,11 +94,15 @@ TEST(PhysicalErrors, AFitsErrorsReachItsCoefficientFile)
     ASSERT_TRUE(r.ok()) << r.error().message();
     const auto e = physical_standard_errors(r.value());
     ASSERT_EQ(e.size(), 9u);
-    // 1 count of noise over 14 x 200 samples at about 256 counts per g: a few hundredths of a mg of bias,
-    // tens of ppm of scale, hundredths of a mrad of coupling.
-    for (const PhysicalError& x : e) {
-        EXPECT_GT(x.value, 0.0);
-        EXPECT_LT(x.value, x.kind == ErrorKind::kScale ? 300.0 : 0.3) << x.axes;
+    // The raw standard errors through the recording's own scale (about 256 counts per g).
+    EXPECT_NEAR(r->raw_per_g, 256.0, 15.0);
+    for (size_t i = 0; i < 9; ++i) {
+        const double se = r->standard_errors[i];
+        const double expected = i < 3 ? 1e3 * se / r->raw_per_g
+            : i < 6                   ? 1e6 * se * r->raw_per_g
+                                      : 1e3 * se * r->raw_per_g;
+        EXPECT_NEAR(e[i].value, expected, 1e-12 * expected) << i;
+        EXPECT_GT(e[i].value, 0.0);
     }
     SensorIdentity sensor;
     sensor.lsb_per_g = 256;

@@ -1,7 +1,11 @@
 // SPDX-License-Identifier: MIT
 // The design of poses: the information a pose gives, the standard errors a set leaves (against those of
-// the fit itself), and the D-optimal choice of the next pose.
+// the fit itself), and the choice of the next pose by each criterion (the default: the worst error).
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <random>
 
 #include <Eigen/Dense>
@@ -141,6 +145,104 @@ TEST(PoseDesign, DOptimalChoiceFillsWhatTheFacesLeaveAndBeatsTheFixedOrder)
         log_det(fixed));
     std::vector<bool> none(dirs.size(), false);
     EXPECT_EQ(d_optimal_next(adaptive, c, dirs, none, 250, 0.004), -1);
+}
+
+// The worst standard error of all nine, in units of the default targets (1 mg, 0.1 %, 1 mrad: each 1 mg
+// of error at 1 g).
+double worst_error(const Coefficients& c, const Eigen::MatrixXd& information)
+{
+    const auto se = design_standard_errors(information);
+    if (!se)
+        return std::numeric_limits<double>::infinity();
+    const std::vector<double> t = error_targets_in_units(c, ErrorTargets {});
+    double worst = 0;
+    for (size_t i = 0; i < 9; ++i)
+        worst = std::max(worst, (*se)[i] / t[i]);
+    return worst;
+}
+
+// Poses (the six faces, then the criterion's choices) until the worst error is at most `goal`.
+int poses_to_reach(PoseCriterion criterion, const Coefficients& c, const std::vector<Vec3>& dirs, double goal)
+{
+    std::vector<int> chosen = { 0, 1, 2, 3, 4, 5 };
+    std::vector<bool> available(dirs.size(), true);
+    for (int i : chosen)
+        available[static_cast<size_t>(i)] = false;
+    while (worst_error(c, information_of(c, dirs, chosen, 100, 0.004)) > goal * (1 + 1e-9)) {
+        const int next = next_pose(
+            criterion, information_of(c, dirs, chosen, 100, 0.004), c, dirs, available, 100, 0.004);
+        if (next < 0)
+            return 99;
+        chosen.push_back(next);
+        available[static_cast<size_t>(next)] = false;
+    }
+    return static_cast<int>(chosen.size());
+}
+
+// The default criterion, chosen by bench/pose_design_bench.cpp over 20 simulated sensors, is the worst
+// standard error itself: after the six faces it asks for corners, and reaches the worst error of the
+// balanced fixed twelve (six faces, six edges) in eleven poses, as no other criterion does in fewer.
+TEST(PoseDesign, TheDefaultCriterionBeatsTheFixedTwelveByAPose)
+{
+    EXPECT_EQ(kDefaultPoseCriterion, PoseCriterion::kWorstError);
+    const Coefficients c = truth_coefficients();
+    const auto dirs = box_orientations();
+    const double fixed
+        = worst_error(c, information_of(c, dirs, { 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11 }, 100, 0.004));
+    const int by_default = poses_to_reach(kDefaultPoseCriterion, c, dirs, fixed);
+    EXPECT_EQ(by_default, 11);
+    for (const PoseCriterion other :
+        { PoseCriterion::kDOptimal, PoseCriterion::kAOptimal, PoseCriterion::kEOptimal }) {
+        const int n = poses_to_reach(other, c, dirs, fixed);
+        EXPECT_GE(n, by_default) << pose_criterion_name(other);
+        std::printf("%s: %d poses to the fixed twelve's worst error (%.3f of the targets)\n",
+            std::string(pose_criterion_name(other)).c_str(), n, fixed);
+    }
+    // Its seventh pose, the first after the faces, is a corner (indices 18 to 25).
+    std::vector<bool> available(dirs.size(), true);
+    for (int i = 0; i < 6; ++i)
+        available[static_cast<size_t>(i)] = false;
+    EXPECT_GE(next_pose(kDefaultPoseCriterion, information_of(c, dirs, { 0, 1, 2, 3, 4, 5 }, 100, 0.004), c,
+                  dirs, available, 100, 0.004),
+        18);
+    for (const PoseCriterion k : { PoseCriterion::kDOptimal, PoseCriterion::kAOptimal,
+             PoseCriterion::kEOptimal, PoseCriterion::kWorstError })
+        EXPECT_EQ(parse_pose_criterion(pose_criterion_name(k)), k);
+    EXPECT_FALSE(parse_pose_criterion("c-optimal"));
+}
+
+// No set of eleven poses among the faces, edges and corners reaches the fixed twelve's worst error in each
+// class (bias, scale and cross terms apart): the fixed twelve are balanced class by class, and a pose
+// fewer leaves one class short, by 6.0 % at best on this sensor (all 15,504 sets of five searched).
+TEST(PoseDesign, NoElevenPosesMatchTheFixedTwelveClassByClass)
+{
+    const Coefficients c = truth_coefficients();
+    const auto dirs = box_orientations();
+    auto per_class = [&](const std::vector<int>& which) {
+        const auto se = design_standard_errors(information_of(c, dirs, which, 100, 0.004));
+        constexpr double kInf = std::numeric_limits<double>::infinity();
+        std::array<double, 3> w { 0, 0, 0 };
+        if (!se) // the five leave a cross term undetermined (no edge or corner couples its two axes)
+            return std::array<double, 3> { kInf, kInf, kInf };
+        const std::vector<double> rel = relative_errors(c, *se);
+        for (size_t i = 0; i < 9; ++i)
+            w[i < 3 ? 0 : i < 6 ? 1 : 2] = std::max(w[i < 3 ? 0 : i < 6 ? 1 : 2], rel[i]);
+        return w;
+    };
+    const auto fixed = per_class({ 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11 });
+    double best = std::numeric_limits<double>::infinity();
+    std::vector<bool> pick(20, false);
+    std::fill(pick.begin(), pick.begin() + 5, true);
+    do {
+        std::vector<int> which = { 0, 1, 2, 3, 4, 5 };
+        for (int i = 0; i < 20; ++i)
+            if (pick[static_cast<size_t>(i)])
+                which.push_back(6 + i);
+        const auto w = per_class(which);
+        best = std::min(best, std::max({ w[0] / fixed[0], w[1] / fixed[1], w[2] / fixed[2] }));
+    } while (std::prev_permutation(pick.begin(), pick.end()));
+    EXPECT_GT(best, 1.0);
+    std::printf("best eleven poses against the fixed twelve, class by class: %.4f\n", best);
 }
 
 } // namespace
