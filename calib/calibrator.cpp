@@ -237,10 +237,16 @@ Result<PreparedData> prepare(const Recording& rec, const CalibrationOptions& opt
         for (const StaticInterval& iv : data.analysis.intervals)
             data.analysis.still_samples += iv.count;
     }
+    size_t still = 0;
+    for (const StaticInterval& iv : a.intervals)
+        still += iv.end - iv.begin;
+    data.static_samples.reserve(still);
+    data.means.reserve(a.intervals.size());
     for (const StaticInterval& iv : a.intervals) {
         data.means.add(iv.mean, static_cast<double>(iv.count));
         for (size_t i = iv.begin; i < iv.end; ++i)
             data.static_samples.add(rec.h[i], 1.0);
+        data.static_samples.end_run();
     }
     if (a.intervals.empty())
         return refuse(rec.source + ": none of the captured poses is usable (saturated): " + kPoseAdvice);
@@ -611,6 +617,14 @@ Result<CalibrationResult> calibrate(const Recording& recording, const Calibratio
     return fit(data.value(), options);
 }
 
+std::vector<PhysicalError> physical_standard_errors(const CalibrationResult& fit)
+{
+    std::vector<bool> fitted;
+    for (const ParameterState state : fit.parameter_states)
+        fitted.push_back(state == ParameterState::kFitted);
+    return physical_errors(fit.parameter_names, fit.standard_errors, fitted, fit.raw_per_g);
+}
+
 CoefficientsFile to_coefficients_file(const CalibrationResult& fit, const SensorIdentity& sensor,
     int64_t created_unix_s, size_t poses_if_unknown)
 {
@@ -625,6 +639,7 @@ CoefficientsFile to_coefficients_file(const CalibrationResult& fit, const Sensor
     file.poses = fit.poses > 0 ? fit.poses : poses_if_unknown;
     file.units = std::string(units_name(fit.units == Units::kUnknown ? Units::kCounts : fit.units));
     file.coefficients = fit.coefficients;
+    file.standard_errors = physical_standard_errors(fit);
     return file;
 }
 
