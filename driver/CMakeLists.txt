@@ -3,12 +3,14 @@
 # the sampler state machine that turns the device's FIFO into output samples.
 add_library(acceld_driver STATIC
   adxl345.cpp
+  block_averager.cpp
   gpio_interrupt.cpp
   i2c_dev_bus.cpp
   i2c_device.cpp
   rate_plan.cpp
   sampler.cpp
   syscall_interface.cpp
-  timer_pacer.cpp)
+  timer_pacer.cpp
+  wait_set.cpp)
 target_include_directories(acceld_driver PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(acceld_driver PUBLIC acceld_common PkgConfig::GPIOD Threads::Threads)

@@ -7,8 +7,6 @@
 #include <cmath>
 #include <cstdio>
 
-#include <sys/epoll.h>
-#include <sys/eventfd.h>
 #include <unistd.h>
 
 #include "driver/timer_pacer.h"
@@ -32,13 +30,6 @@ std::string hex_byte(uint8_t value)
     char text[8];
     std::snprintf(text, sizeof text, "0x%02X", value);
     return text;
-}
-
-int ms_until(int64_t deadline, int64_t now)
-{
-    if (deadline <= now)
-        return 0;
-    return static_cast<int>(std::min<int64_t>((deadline - now + 999'999) / 1'000'000, 60'000));
 }
 
 } // namespace
@@ -102,10 +93,8 @@ Sampler::Sampler(
     : bus_(bus)
     , config_(std::move(config))
     , clock_(clock)
-    , ring_(ring)
+    , averager_(ring)
     , irq_(irq)
-    , wake_fd_(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC))
-    , epoll_fd_(epoll_create1(EPOLL_CLOEXEC))
     , device_(bus_, config_.address, clock_, config_.retry, config_.sleep)
     , edge_anchored_(irq != nullptr)
 {
@@ -133,25 +122,16 @@ Sampler::Sampler(
             config_error_ = pacer.error();
         }
     }
-    if (!wake_fd_.valid() && !config_error_)
-        config_error_ = Error::from_errno(errno, "eventfd");
-    if (!epoll_fd_.valid() && !config_error_)
-        config_error_ = Error::from_errno(errno, "epoll_create1");
-    if (wake_fd_.valid() && epoll_fd_.valid()) {
-        epoll_event ev {};
-        ev.events = EPOLLIN;
-        ev.data.fd = wake_fd_.get();
-        if (epoll_ctl(epoll_fd_.get(), EPOLL_CTL_ADD, wake_fd_.get(), &ev) != 0 && !config_error_)
-            config_error_ = Error::from_errno(errno, "epoll_ctl");
-    }
+    if (waits_.error() && !config_error_)
+        config_error_ = *waits_.error();
 
     if (!config_error_) {
         nominal_period_ns_ = 1e9 / plan_.native_hz;
         period_ns_ = nominal_period_ns_;
         service_period_ns_ = static_cast<int64_t>(1e9 / plan_.service_hz);
-        native_x1024_ = adxl345::rate_hz_x1024(plan_.rate_code);
-        output_x1024_ = static_cast<uint64_t>(plan_.output_hz) * 1024;
-        full_scale_ = full_scale_counts(config_.range_g, config_.full_resolution);
+        averager_.set_rates(
+            adxl345::rate_hz_x1024(plan_.rate_code), static_cast<uint64_t>(plan_.output_hz) * 1024);
+        averager_.set_full_scale(full_scale_counts(config_.range_g, config_.full_resolution));
         // Coarse formats and low rates (narrow bandwidth) leave less than one LSB of noise, so identical
         // samples need longer to mean "stuck": by the square of the coarseness, and by 100 Hz / ODR.
         const double coarseness = 256.0 / lsb_per_g(config_.range_g, config_.full_resolution);
@@ -175,8 +155,7 @@ Sampler::~Sampler() = default;
 
 void Sampler::wake()
 {
-    const uint64_t one = 1;
-    [[maybe_unused]] const ssize_t n = ::write(wake_fd_.get(), &one, sizeof one);
+    waits_.wake();
 }
 
 SamplerStatus Sampler::status() const
@@ -198,6 +177,13 @@ void Sampler::publish()
     counters_.i2c_retries = i2c.retries;
     counters_.i2c_failures = i2c.failures;
     counters_.overruns = device_.overruns();
+    const AveragerCounters& a = averager_.counters();
+    counters_.device_samples = a.device_samples;
+    counters_.output_samples = a.output_samples;
+    counters_.lost_device_samples = a.lost_device_samples;
+    counters_.gaps = a.gaps;
+    counters_.dropped_partial_blocks = a.dropped_partial_blocks;
+    counters_.saturated_samples = a.saturated_samples;
     std::lock_guard lock(status_mutex_);
     published_.state = state_;
     published_.state_name = to_string(state_);
@@ -206,9 +192,9 @@ void Sampler::publish()
         error_changed_ = false;
     }
     published_.devid = devid_;
-    published_.last_sample_ns = last_output_ns_;
-    published_.data_stuck = data_stuck_;
-    published_.next_seq = next_seq_;
+    published_.last_sample_ns = averager_.last_output_ns();
+    published_.data_stuck = averager_.stuck();
+    published_.next_seq = averager_.next_seq();
     published_.counters = counters_;
 }
 
@@ -237,9 +223,9 @@ int64_t Sampler::block_due_ns() const
     // leaves the blocks out of step with the Watermark interrupts: each block would then wait for
     // the next interrupt. Reading the FIFO when the block's last device sample is due puts them back
     // in step, since the FIFO is then empty at a block boundary.
-    if (!edge_anchored_ || !plan_.integer_ratio || block_.count == 0 || !have_device_time_)
+    if (!edge_anchored_ || !plan_.integer_ratio || averager_.block_count() == 0 || !have_device_time_)
         return 0;
-    const double remaining = plan_.averaging - block_.count;
+    const double remaining = plan_.averaging - averager_.block_count();
     const auto due = static_cast<int64_t>(last_device_ns_ + (remaining + kBlockDueMargin) * period_ns_);
     return std::max(due, next_block_poll_ns_); // a poll that found too few entries waits a period
 }
@@ -252,34 +238,19 @@ int Sampler::timeout_ms() const
 
 void Sampler::watch_irq_while_streaming()
 {
-    const bool want = irq_ != nullptr && state_ == SamplerState::kStreaming;
-    if (want == irq_watched_)
+    const int wanted = irq_ != nullptr && state_ == SamplerState::kStreaming ? irq_->fd() : -1;
+    if (wanted == waits_.watched())
         return;
-    epoll_event ev {};
-    ev.events = EPOLLIN;
-    ev.data.fd = irq_->fd();
-    if (epoll_ctl(epoll_fd_.get(), want ? EPOLL_CTL_ADD : EPOLL_CTL_DEL, irq_->fd(), &ev) == 0) {
-        irq_watched_ = want;
-    } else {
+    if (auto watched = waits_.watch(wanted); !watched) {
         ++counters_.interrupt_errors;
-        note_error(Error::from_errno(errno, "watching " + irq_->name()));
+        note_error(watched.error().with_context("watching " + irq_->name()));
     }
 }
 
 void Sampler::wait(int timeout_ms, bool& irq_ready)
 {
     watch_irq_while_streaming();
-    irq_ready = false;
-    epoll_event events[2];
-    const int n = epoll_wait(epoll_fd_.get(), events, 2, std::max(0, timeout_ms));
-    for (int i = 0; i < n; ++i) {
-        if (events[i].data.fd == wake_fd_.get()) {
-            uint64_t count = 0;
-            [[maybe_unused]] const ssize_t r = ::read(wake_fd_.get(), &count, sizeof count);
-        } else {
-            irq_ready = true;
-        }
-    }
+    irq_ready = waits_.wait(timeout_ms);
 }
 
 void Sampler::step(int timeout_ms)
@@ -361,10 +332,7 @@ void Sampler::enter_fault(ReinitCause cause, const Error& error, int64_t now)
     ++counters_.reinits_by_cause[static_cast<size_t>(cause)];
     state_ = SamplerState::kFault;
     next_attempt_ns_ = now; // the first re-init is immediate; failures back off in try_init
-    if (block_.count > 0)
-        ++counters_.dropped_partial_blocks;
-    block_ = Block {};
-    rate_accumulator_ = 0;
+    averager_.drop_block();
     resync_ = true;
 }
 
@@ -434,12 +402,9 @@ void Sampler::try_init(int64_t now)
     consecutive_failures_ = 0;
     service_pending_ = false;
     resync_ = true;
-    block_ = Block {};
-    rate_accumulator_ = 0;
-    if (have_device_time_) {
-        gap_pending_ = true; // whatever the device measured while we were away is lost
-        device_gap_pending_ = true;
-    }
+    averager_.reset_block();
+    if (have_device_time_)
+        averager_.mark_gap(); // whatever the device measured while we were away is lost
 }
 
 bool Sampler::i2c_failed(const Error& error, int64_t now)
@@ -544,96 +509,36 @@ void Sampler::process_batch(size_t n, int64_t first_ns_measured, bool overrun, b
 
 void Sampler::skip_device_samples(uint64_t lost)
 {
-    // The output sequence advances as if the lost samples had been averaged, so readers see the jump.
-    counters_.lost_device_samples += lost;
-    if (block_.count > 0)
-        ++counters_.dropped_partial_blocks;
-    block_ = Block {};
-    const uint64_t advanced = rate_accumulator_ + lost * output_x1024_;
-    next_seq_ += advanced / native_x1024_;
-    rate_accumulator_ = advanced % native_x1024_;
-    gap_pending_ = true;
-    next_device_seq_ += lost;
-    device_gap_pending_ = true;
+    averager_.skip(lost);
 }
 
 void Sampler::tap_device_samples(RingBuffer<DeviceSample>* ring)
 {
-    device_tap_.store(ring, std::memory_order_release);
+    averager_.tap(ring);
 }
 
 void Sampler::add_device_sample(const RawSample& sample, int64_t t_ns)
 {
-    ++counters_.device_samples;
-    if (sample != last_raw_ || counters_.device_samples == 1) {
-        last_raw_ = sample;
-        same_since_ns_ = static_cast<double>(t_ns);
-        data_stuck_ = false;
-    }
-    bool saturated = false;
-    for (size_t axis = 0; axis < 3; ++axis) {
-        const int v = sample.counts[axis];
-        block_.sum[axis] += v;
-        if (v >= full_scale_ - 1 || v <= -full_scale_)
-            saturated = true;
-    }
-    block_.saturated = block_.saturated || saturated;
-    ++block_.count;
-    // The tap sees every sample the device delivered; its sequence counts the lost ones too.
-    const uint64_t device_seq = next_device_seq_++;
-    if (RingBuffer<DeviceSample>* tap = device_tap_.load(std::memory_order_acquire)) {
-        DeviceSample d;
-        d.seq = device_seq;
-        d.mono_ns = t_ns;
-        d.counts = sample.counts;
-        d.flags = static_cast<uint16_t>(
-            (saturated ? Sample::kSaturated : 0) | (device_gap_pending_ ? Sample::kAfterGap : 0));
-        tap->push(d);
-    }
-    device_gap_pending_ = false;
-
-    rate_accumulator_ += output_x1024_;
-    if (rate_accumulator_ < native_x1024_)
-        return;
-    rate_accumulator_ -= native_x1024_;
-
-    Sample out;
-    out.seq = next_seq_++;
-    // The block's newest device sample: when the output sample was complete. Its window spans
-    // `averaged` device periods up to that time.
-    out.mono_ns = t_ns;
-    for (size_t axis = 0; axis < 3; ++axis)
-        out.counts[axis] = static_cast<double>(block_.sum[axis]) / block_.count;
-    out.averaged = block_.count;
-    if (block_.saturated) {
-        out.flags |= Sample::kSaturated;
-        ++counters_.saturated_samples;
-    }
-    if (gap_pending_) {
-        out.flags |= Sample::kAfterGap;
-        ++counters_.gaps;
-        gap_pending_ = false;
-    }
-    ring_.push(out);
-    ++counters_.output_samples;
-    last_output_ns_ = out.mono_ns;
-    block_ = Block {};
+    averager_.add({ static_cast<double>(sample.counts[0]), static_cast<double>(sample.counts[1]),
+                      static_cast<double>(sample.counts[2]) },
+        t_ns);
 }
 
 void Sampler::periodic(int64_t now)
 {
     if (config_.stuck_after_ns > 0 && have_device_time_) {
         const bool identical_too_long
-            = last_device_ns_ - same_since_ns_ >= static_cast<double>(stuck_window_ns_);
+            = last_device_ns_ - averager_.identical_since_ns() >= static_cast<double>(stuck_window_ns_);
         const bool silent_too_long = now - last_data_ns_ >= stuck_window_ns_;
         if (identical_too_long || silent_too_long) {
-            data_stuck_ = data_stuck_ || identical_too_long;
+            if (identical_too_long)
+                averager_.mark_stuck();
             enter_fault(ReinitCause::kStuckData,
                 Error(EIO,
                     identical_too_long ? "the ADXL345 at " + device_.where() + " repeats the same sample"
                                        : "the ADXL345 at " + device_.where() + " delivers no samples"),
                 now);
-            same_since_ns_ = last_device_ns_;
+            averager_.restart_identical_run(last_device_ns_);
             return;
         }
     }

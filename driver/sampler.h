@@ -20,10 +20,12 @@
 #include "common/status.h"
 #include "common/unique_fd.h"
 #include "driver/adxl345.h"
+#include "driver/block_averager.h"
 #include "driver/i2c_bus.h"
 #include "driver/interrupt_source.h"
 #include "driver/rate_plan.h"
 #include "driver/sample.h"
+#include "driver/wait_set.h"
 
 namespace acceld::driver {
 
@@ -124,12 +126,12 @@ public:
     void run(std::stop_token stop);
     // Makes a blocked step() return promptly (thread-safe). wake_fd() is the eventfd behind it.
     void wake();
-    int wake_fd() const { return wake_fd_.get(); }
+    int wake_fd() const { return waits_.wake_fd(); }
 
     // For an event loop that owns the thread: poll_fd() (an epoll descriptor holding the wake eventfd
     // and, while streaming, the interrupt source) is readable when step(0) has an event to take, and
     // deadline_ns() is the clock time of its next timed duty (re-probe, verify, missed-edge poll).
-    int poll_fd() const { return epoll_fd_.get(); }
+    int poll_fd() const { return waits_.fd(); }
     int64_t deadline_ns() const { return next_deadline_ns(clock_.now_ns()); }
     int timeout_ms() const; // until deadline_ns(), rounded up; 0: due now
 
@@ -145,12 +147,6 @@ public:
     Adxl345& device() { return device_; }
 
 private:
-    struct Block {
-        std::array<int64_t, 3> sum {};
-        uint16_t count = 0;
-        bool saturated = false;
-    };
-
     int64_t next_deadline_ns(int64_t now) const;
     int64_t block_due_ns() const; // when a partly filled block completes (0: no such poll needed)
     void wait(int timeout_ms, bool& irq_ready);
@@ -174,12 +170,10 @@ private:
     I2cBus& bus_;
     SamplerConfig config_;
     const Clock& clock_;
-    RingBuffer<Sample>& ring_;
+    BlockAverager averager_; // writes the ring
     InterruptSource* irq_;
     std::unique_ptr<InterruptSource> own_pacer_;
-    UniqueFd wake_fd_;
-    UniqueFd epoll_fd_;
-    bool irq_watched_ = false;
+    WaitSet waits_;
     Adxl345 device_;
     bool edge_anchored_; // irq edges are Watermark interrupts (not timer ticks) and anchor timestamps
     RatePlan plan_;
@@ -204,23 +198,9 @@ private:
     double period_ns_ = 0; // estimated device sample period
     double nominal_period_ns_ = 0;
     bool resync_ = true; // the next batch starts a new timeline (first batch, after re-init)
-    bool gap_pending_ = false; // the next output sample follows lost device samples
     bool have_device_time_ = false;
     double last_device_ns_ = 0; // timestamp given to the newest device sample
-    uint64_t rate_accumulator_ = 0; // output_hz*1024 per device sample; a block ends at native*1024
-    uint64_t native_x1024_ = 0;
-    uint64_t output_x1024_ = 0;
-    Block block_;
-    uint64_t next_seq_ = 0;
-    uint64_t next_device_seq_ = 0; // DeviceSample::seq, counting lost device samples too
-    bool device_gap_pending_ = false; // the next device sample follows lost ones
-    std::atomic<RingBuffer<DeviceSample>*> device_tap_ { nullptr };
-    int64_t last_output_ns_ = 0;
     int64_t next_block_poll_ns_ = 0; // block polls no sooner than this
-    int full_scale_ = 0;
-    RawSample last_raw_ {};
-    double same_since_ns_ = 0; // timestamp of the first of a run of identical samples
-    bool data_stuck_ = false; // see SamplerStatus::data_stuck
     int64_t stuck_window_ns_ = 0;
     int64_t last_data_ns_ = 0; // clock time device samples last arrived
     std::array<RawSample, adxl345::kFifoDepth> fifo_buffer_ {};
