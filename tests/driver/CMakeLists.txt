@@ -1,11 +1,13 @@
 # SPDX-License-Identifier: MIT
-# driver_tests: the driver against the simulated ADXL345, and the i2c-dev layer against a recording
-# syscall interface. probe_command_tests: end-to-end runs of the accelctl binary.
+# driver_tests: the driver against the simulated ADXL345, the i2c-dev layer against a recording
+# syscall interface, and the IIO layer on a fake sysfs tree. probe_command_tests: end-to-end runs of the accelctl binary.
 add_executable(driver_tests
   adxl345_test.cpp
   gpio_interrupt_test.cpp
   i2c_dev_bus_test.cpp
   i2c_device_test.cpp
+  iio_device_test.cpp
+  iio_sampler_test.cpp
   rate_plan_test.cpp
   ring_buffer_test.cpp
   sampler_test.cpp)
