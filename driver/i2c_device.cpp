@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <ctime>
 
+#include "driver/iio_device.h"
+
 namespace acceld::driver {
 
 void sleep_for_ns(int64_t ns)
@@ -69,8 +71,15 @@ Status I2cDevice::with_retries(
             if (code == 0)
                 return status.error().with_context(where);
             Error error = Error::from_errno(code, where);
-            if (code == EBUSY) // i2c-dev refuses I2C_SLAVE for an address a kernel driver has claimed
-                return Error(code, error.message() + " (is a kernel driver bound to this address?)");
+            if (code == EBUSY) { // i2c-dev refuses I2C_SLAVE for an address a kernel driver has claimed
+                std::string hint = kernel_driver_hint(bus_.name(), address_);
+                if (hint.empty())
+                    hint
+                        = "is a kernel driver bound to this address? acceld reads a part a kernel driver "
+                          "owns "
+                          "with [sensor] backend = \"iio\" and iio_device = \"<its IIO name>\" (docs/IIO.md)";
+                return Error(code, error.message() + " (" + hint + ")");
+            }
             return error;
         }
         ++counters_.retries;

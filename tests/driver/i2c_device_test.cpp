@@ -77,7 +77,10 @@ TEST(I2cDeviceTest, PermanentErrorsAreNotRetried)
     EXPECT_EQ(status.error().message().rfind("write 1 byte at 0x2d to 0x53 on /dev/i2c-1: ", 0), 0u);
 }
 
-TEST(I2cDeviceTest, BusyAddressHintsAtAKernelDriver)
+// Where sysfs names no driver for the address (as here, no such client), the hint is the general one;
+// with a driver bound it names the driver and the IIO device (IioDevice.TheEbusyHint..., and the
+// real-kernel test).
+TEST(I2cDeviceTest, BusyAddressHintsAtAKernelDriverAndTheIioBackend)
 {
     ScriptedBus bus;
     bus.failures = { EBUSY };
@@ -86,7 +89,8 @@ TEST(I2cDeviceTest, BusyAddressHintsAtAKernelDriver)
     ASSERT_FALSE(devid.ok());
     EXPECT_EQ(devid.error().message(),
         "read 1 byte at 0x00 from 0x53 on /dev/i2c-1: Device or resource busy (is a kernel driver bound to "
-        "this address?)");
+        "this address? acceld reads a part a kernel driver owns with [sensor] backend = \"iio\" and "
+        "iio_device = \"<its IIO name>\" (docs/IIO.md))");
 }
 
 TEST(I2cDeviceTest, EagainIsTransient)
