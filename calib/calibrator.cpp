@@ -602,7 +602,7 @@ CoefficientsFile to_coefficients_file(const CalibrationResult& fit, const Sensor
 {
     CoefficientsFile file;
     file.sensor = sensor;
-    if (file.sensor.devid < 0)
+    if (file.sensor.devid < 0 && file.sensor.iio_name.empty()) // a kernel driver's device has no DEVID read
         file.sensor.devid = kAdxl345Devid;
     file.created = iso8601_utc(created_unix_s);
     file.method = std::string(method_name(fit.method));

@@ -118,6 +118,10 @@ std::string to_json_text(const CoefficientsFile& f)
     j["sensor"] = { { "bus", f.sensor.bus }, { "address", f.sensor.address }, { "devid", f.sensor.devid },
         { "range_g", f.sensor.range_g }, { "full_resolution", f.sensor.full_resolution },
         { "lsb_per_g", f.sensor.lsb_per_g } };
+    if (!f.sensor.iio_name.empty()) {
+        j["sensor"]["iio_name"] = f.sensor.iio_name;
+        j["sensor"]["iio_scale"] = f.sensor.iio_scale;
+    }
     j["created"] = f.created;
     j["method"] = f.method;
     j["residual_g"] = f.residual_g;
@@ -198,26 +202,45 @@ Result<CoefficientsFile> parse_coefficients(std::string_view text, std::string_v
     const json& s = **sensor;
     if (!s.is_object())
         return bad(source, "sensor", std::string("expected an object, found ") + s.type_name());
-    if (auto k = check_keys(
-            s, source, "sensor.", { "bus", "address", "devid", "range_g", "full_resolution", "lsb_per_g" });
+    if (auto k = check_keys(s, source, "sensor.",
+            { "bus", "address", "devid", "range_g", "full_resolution", "lsb_per_g", "iio_name",
+                "iio_scale" });
         !k)
         return k.error();
+    // A device read through a kernel driver: its IIO name and scale, both or neither; address, DEVID and
+    // range may then be unknown (-1, -1, 0).
+    const bool iio = s.contains("iio_name") || s.contains("iio_scale");
+    auto short_string = [&](const char* key, std::string& out) -> Status {
+        auto v = string_field(s, "sensor.", key);
+        if (!v)
+            return v.error();
+        if (v->empty() || v->size() > 64)
+            return bad(source, std::string("sensor.") + key, "must be 1 to 64 characters");
+        out = *v;
+        return {};
+    };
+    if (iio) {
+        if (auto k = short_string("iio_name", f.sensor.iio_name); !k)
+            return k.error();
+        if (auto k = short_string("iio_scale", f.sensor.iio_scale); !k)
+            return k.error();
+    }
     auto bus = string_field(s, "sensor.", "bus");
     if (!bus)
         return bus.error();
     f.sensor.bus = *bus;
-    auto address = int_field(s, "sensor.", "address", 0, 127);
+    auto address = int_field(s, "sensor.", "address", iio ? -1 : 0, 127);
     if (!address)
         return address.error();
     f.sensor.address = static_cast<int>(*address);
-    auto devid = int_field(s, "sensor.", "devid", 0, 255);
+    auto devid = int_field(s, "sensor.", "devid", iio ? -1 : 0, 255);
     if (!devid)
         return devid.error();
     f.sensor.devid = static_cast<int>(*devid);
-    auto range = int_field(s, "sensor.", "range_g", 2, 16);
+    auto range = int_field(s, "sensor.", "range_g", iio ? 0 : 2, iio ? 1000 : 16);
     if (!range)
         return range.error();
-    if (*range != 2 && *range != 4 && *range != 8 && *range != 16)
+    if (!iio && *range != 2 && *range != 4 && *range != 8 && *range != 16)
         return bad(source, "sensor.range_g", std::to_string(*range) + " is not one of 2, 4, 8, 16");
     f.sensor.range_g = static_cast<int>(*range);
     auto fr = member(s, source, "sensor.", "full_resolution");

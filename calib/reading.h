@@ -18,12 +18,20 @@ inline constexpr int kAdxl345Devid = 0xE5;
 
 // Which sensor made the counts, so that a coefficient file is never applied to another part or range.
 struct SensorIdentity {
-    std::string bus = "/dev/i2c-1";
-    int address = 0x53;
-    int devid = kAdxl345Devid; // -1 while the daemon has not read it (never probed successfully)
-    int range_g = 2;
+    std::string bus = "/dev/i2c-1"; // through a kernel driver (iio): the adapter ("i2c-1") or parent device
+    int address = 0x53; // -1: through a kernel driver, where sysfs does not say
+    int devid = kAdxl345Devid; // -1 while the daemon has not read it (never probed successfully), or iio
+    int range_g = 2; // through a kernel driver: 0 where the driver does not say
     bool full_resolution = true;
     double lsb_per_g = 256;
+    // Through a kernel driver (the iio backend): the device's IIO name ("adxl345") and the scale in force
+    // as the driver prints it (in_accel_scale, "0.038300"); both empty for the daemon's own ADXL345
+    // driver. A calibration is tied to them as to the bus and address.
+    std::string iio_name;
+    std::string iio_scale;
+    // Counts at which an axis clips (+-this): not part of a file, it follows from the range. Past any
+    // count the device can give where the driver does not say.
+    int full_scale_counts = 512;
 };
 
 // Pitch theta = atan2(-x, sqrt(y^2 + z^2)) and roll phi = atan2(y, z), in degrees (the paper's angles).

@@ -295,6 +295,43 @@ TEST(CoefficientsFileParse, WrongFormatVersionUnitsAndValues)
     expect_error(edited([](auto& j) { j["format"] = std::string(100000, 'f'); }), "(100000 bytes)");
 }
 
+// A device read through a kernel driver: its IIO name and scale travel with the file, address, DEVID
+// and range may be unknown, and the i2c-dev file's strictness stays as it was.
+TEST(CoefficientsFileParse, ADeviceReadThroughAKernelDriverKeepsItsIioNameAndScale)
+{
+    CoefficientsFile f = example();
+    f.sensor.bus = "i2c-0";
+    f.sensor.address = -1;
+    f.sensor.devid = -1;
+    f.sensor.range_g = 0;
+    f.sensor.full_resolution = false;
+    f.sensor.iio_name = "adxl345";
+    f.sensor.iio_scale = "0.038300";
+    const std::string text = to_json_text(f);
+    auto back = parse_coefficients(text, "c.json");
+    ASSERT_TRUE(back.ok()) << back.error().message();
+    EXPECT_EQ(back->sensor.iio_name, "adxl345");
+    EXPECT_EQ(back->sensor.iio_scale, "0.038300");
+    EXPECT_EQ(back->sensor.bus, "i2c-0");
+    EXPECT_EQ(back->sensor.address, -1);
+    EXPECT_EQ(back->sensor.devid, -1);
+    EXPECT_EQ(back->sensor.range_g, 0);
+    // The i2c-dev backend's file names neither, and its address and DEVID stay 7-bit and 8-bit.
+    EXPECT_EQ(nlohmann::json::parse(to_json_text(example()))["sensor"].count("iio_name"), 0u);
+    expect_error(edited([](auto& j) { j["sensor"]["address"] = -1; }), "sensor.address: -1 out of range");
+    expect_error(edited([](auto& j) { j["sensor"]["iio_name"] = "adxl345"; }), "sensor.iio_scale: missing");
+    expect_error(edited([](auto& j) {
+        j["sensor"]["iio_name"] = "";
+        j["sensor"]["iio_scale"] = "0.0383";
+    }),
+        "sensor.iio_name: must be 1 to 64 characters");
+    expect_error(edited([](auto& j) {
+        j["sensor"]["iio_name"] = 5;
+        j["sensor"]["iio_scale"] = "0.0383";
+    }),
+        "sensor.iio_name: expected a string");
+}
+
 TEST(CoefficientsFileParse, AcceptsTheFileItWrites)
 {
     auto r = parse_coefficients(to_json_text(example()), "c.json");
