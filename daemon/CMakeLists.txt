@@ -6,6 +6,7 @@ set(daemon_sources
     calibration_controller.cpp
     calibration_session.cpp
     calibration_store.cpp
+    adxl345_backend.cpp
     config.cpp
     health_watch.cpp
     listener.cpp

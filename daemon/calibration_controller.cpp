@@ -235,9 +235,9 @@ void CalibrationController::start_fit()
     // The worker gets a copy of everything it needs; the loop goes on serving.
     calib::Recording rec = session_recording(session_->poses(), config_.sensor.rate_hz);
     const calib::SensorIdentity id = sensor_.identity();
-    const calib::CalibrationOptions opts = session_fit_options(*calib::parse_method(method_),
-        config_.calibration.seed, config_.calibration.capture_s, lsb_per_g_,
-        driver::full_scale_counts(id.range_g, id.full_resolution), session_->poses().size());
+    const calib::CalibrationOptions opts
+        = session_fit_options(*calib::parse_method(method_), config_.calibration.seed,
+            config_.calibration.capture_s, lsb_per_g_, id.full_scale_counts, session_->poses().size());
     fit_thread_ = std::thread([this, rec = std::move(rec), opts]() {
         auto result = calib::calibrate(rec, opts);
         {

@@ -13,22 +13,24 @@
 #include <sched.h>
 
 #include "daemon/log.h"
-#include "driver/sampler.h"
+#include "daemon/sensor_backend.h"
 #include "sim/simulated_adxl345.h"
 
 namespace acceld::daemon {
 
 struct SensorRuntime::Impl {
     Config config;
-    MonotonicClock clock;
-    std::unique_ptr<RingBuffer<driver::Sample>> ring;
     std::unique_ptr<RingBuffer<driver::DeviceSample>> device_ring;
     bool device_tap = false;
     SensorSource source;
-    std::unique_ptr<driver::Sampler> sampler;
+    SensorBackend* backend = nullptr; // source.backend
     uint64_t seen = 0; // ring position after the last service()
     std::string scheduling = "normal"; // the event loop's, once use_realtime_priority() chose
     std::atomic<bool> replay_started { false };
+    // Counts per g as the daemon took them at start, and the last value warned about.
+    double start_lsb_per_g = 0;
+    mutable double warned_lsb_per_g = 0;
+    mutable std::mutex warn_mutex;
 };
 
 SensorRuntime::SensorRuntime(std::unique_ptr<Impl> impl)
@@ -40,28 +42,15 @@ SensorRuntime::~SensorRuntime() = default;
 
 Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& config, SensorSource source)
 {
-    if (!source.bus)
-        return Error(EINVAL, "sensor: no bus");
+    if (!source.backend)
+        return Error(EINVAL, "sensor: no backend");
     auto impl = std::make_unique<Impl>();
     impl->config = config;
-    impl->ring = std::make_unique<RingBuffer<driver::Sample>>(config.sensor.ring_capacity);
-
-    driver::SamplerConfig sc;
-    sc.address = config.sensor.address;
-    sc.output_hz = config.sensor.rate_hz;
-    sc.range_g = config.sensor.range_g;
-    sc.full_resolution = config.sensor.full_resolution;
-    sc.pin = config.interrupt.pin == 2 ? driver::InterruptPin::kInt2 : driver::InterruptPin::kInt1;
-    if (auto s = driver::Sampler::validate(sc); !s)
-        return s.error().with_context("sensor configuration");
-    // The simulated FIFO pops at once and its transfers take no bus time: the 5 us between FIFO reads,
-    // which a real bus's address bytes already cover, would here only spin.
-    if (source.simulated)
-        sc.fifo_read_gap_ns = 0;
     impl->source = std::move(source);
-    impl->sampler = std::make_unique<driver::Sampler>(
-        *impl->source.bus, sc, impl->clock, *impl->ring, impl->source.interrupt);
-    impl->seen = impl->ring->next_position();
+    impl->backend = impl->source.backend.get();
+    impl->seen = impl->backend->ring().next_position();
+    impl->start_lsb_per_g = impl->backend->identity().lsb_per_g;
+    impl->warned_lsb_per_g = impl->start_lsb_per_g;
     return std::unique_ptr<SensorRuntime>(new SensorRuntime(std::move(impl)));
 }
 
@@ -72,14 +61,20 @@ void SensorRuntime::use_realtime_priority()
         return;
     // Realtime scheduling is for a FIFO that overflows within a scheduling delay: with more room than
     // that it would only cost every wake-up the realtime class's bookkeeping.
-    const driver::RatePlan& plan = impl_->sampler->plan();
+    const driver::RatePlan plan = impl_->backend->plan();
     if (plan.native_hz <= 0)
         return; // an invalid rate: the sampler never streams
     const double slack_s = plan.fifo_slack_s;
+    const std::string buffer = impl_->backend->buffer_name();
+    if (std::isinf(slack_s)) {
+        log::info("event loop: normal scheduling; nothing overflows when a read is late (" + buffer
+            + " is not used)");
+        return;
+    }
     char slack[32];
     std::snprintf(slack, sizeof slack, "%.0f ms", slack_s * 1e3);
     if (slack_s >= kRealtimeBelowSlackS) {
-        log::info(std::string("event loop: normal scheduling; the FIFO holds ") + slack
+        log::info("event loop: normal scheduling; " + buffer + " holds " + slack
             + " beyond the watermark, more than a scheduling delay");
         return;
     }
@@ -87,24 +82,24 @@ void SensorRuntime::use_realtime_priority()
     param.sched_priority = priority;
     if (::sched_setscheduler(0, SCHED_FIFO | SCHED_RESET_ON_FORK, &param) == 0) {
         impl_->scheduling = "SCHED_FIFO " + std::to_string(priority);
-        log::info("event loop: SCHED_FIFO priority " + std::to_string(priority) + ", as the FIFO holds only "
-            + slack + " beyond the watermark");
+        log::info("event loop: SCHED_FIFO priority " + std::to_string(priority) + ", as " + buffer
+            + " holds only " + slack + " beyond the watermark");
     } else {
         log::notice("event loop: normal scheduling, as SCHED_FIFO priority " + std::to_string(priority)
             + " was refused (" + std::strerror(errno) + "): it needs CAP_SYS_NICE or LimitRTPRIO="
-            + std::to_string(priority) + ", or set sensor.realtime_priority = 0; the FIFO holds only " + slack
-            + " beyond the watermark");
+            + std::to_string(priority) + ", or set sensor.realtime_priority = 0; " + buffer + " holds only "
+            + slack + " beyond the watermark");
     }
 }
 
 int SensorRuntime::fd() const
 {
-    return impl_->sampler->poll_fd();
+    return impl_->backend->poll_fd();
 }
 
 int SensorRuntime::timeout_ms() const
 {
-    return impl_->sampler->timeout_ms();
+    return impl_->backend->timeout_ms();
 }
 
 bool SensorRuntime::due() const
@@ -117,8 +112,8 @@ bool SensorRuntime::due() const
 
 bool SensorRuntime::service()
 {
-    impl_->sampler->step(0);
-    const uint64_t head = impl_->ring->next_position();
+    impl_->backend->step();
+    const uint64_t head = impl_->backend->ring().next_position();
     if (head == impl_->seen)
         return false;
     impl_->seen = head;
@@ -127,19 +122,19 @@ bool SensorRuntime::service()
 
 const RingBuffer<driver::Sample>& SensorRuntime::ring() const
 {
-    return *impl_->ring;
+    return impl_->backend->ring();
 }
 
 void SensorRuntime::set_device_tap(bool on)
 {
     // Allocated by the first tap, not at start: ring_capacity x averaging slots, 640 KiB at the defaults.
     if (on && !impl_->device_ring) {
-        const double averaging = std::max(1.0, std::ceil(impl_->sampler->plan().averaging));
+        const double averaging = std::max(1.0, std::ceil(impl_->backend->plan().averaging));
         impl_->device_ring = std::make_unique<RingBuffer<driver::DeviceSample>>(
             impl_->config.sensor.ring_capacity * static_cast<size_t>(averaging));
     }
     impl_->device_tap = on;
-    impl_->sampler->tap_device_samples(on ? impl_->device_ring.get() : nullptr);
+    impl_->backend->tap_device_samples(on ? impl_->device_ring.get() : nullptr);
 }
 
 bool SensorRuntime::device_tap() const
@@ -154,30 +149,33 @@ const RingBuffer<driver::DeviceSample>& SensorRuntime::device_ring() const
 
 calib::SensorIdentity SensorRuntime::identity() const
 {
-    const driver::SamplerStatus st = impl_->sampler->status();
-    calib::SensorIdentity id;
-    id.bus = impl_->source.bus->name();
-    id.address = impl_->config.sensor.address;
-    id.devid = st.devid ? *st.devid : -1;
-    id.range_g = impl_->config.sensor.range_g;
-    id.full_resolution = impl_->config.sensor.full_resolution;
-    id.lsb_per_g = driver::lsb_per_g(id.range_g, id.full_resolution);
+    calib::SensorIdentity id = impl_->backend->identity();
+    // What the event loop and the calibration took at start: uncalibrated readings stay in those
+    // counts per g until a restart, which a device found later, or a scale changed, needs saying.
+    std::lock_guard lock(impl_->warn_mutex);
+    if (id.lsb_per_g != impl_->warned_lsb_per_g) {
+        impl_->warned_lsb_per_g = id.lsb_per_g;
+        if (id.lsb_per_g != impl_->start_lsb_per_g)
+            log::warning("the sensor now gives " + std::to_string(id.lsb_per_g)
+                + " counts per g, acceld started with " + std::to_string(impl_->start_lsb_per_g)
+                + ": uncalibrated readings use the start value until acceld is restarted");
+    }
     return id;
 }
 
 std::string SensorRuntime::state() const
 {
-    return impl_->sampler->status().state_name;
+    return impl_->backend->state();
 }
 
 bool SensorRuntime::absent() const
 {
-    return impl_->sampler->status().state == driver::SamplerState::kAbsent;
+    return impl_->backend->absent();
 }
 
 bool SensorRuntime::data_stuck() const
 {
-    return impl_->sampler->status().data_stuck;
+    return impl_->backend->data_stuck();
 }
 
 double SensorRuntime::output_hz() const
@@ -187,7 +185,7 @@ double SensorRuntime::output_hz() const
 
 double SensorRuntime::native_hz() const
 {
-    return impl_->sampler->plan().native_hz;
+    return impl_->backend->plan().native_hz;
 }
 
 bool SensorRuntime::simulated() const
@@ -257,59 +255,10 @@ void SensorRuntime::start_replay()
 
 nlohmann::json SensorRuntime::status_json() const
 {
-    const driver::SamplerStatus st = impl_->sampler->status();
-    const auto& c = st.counters;
-    nlohmann::json reinits = nlohmann::json::object();
-    for (size_t i = 0; i < driver::kReinitCauses; ++i)
-        reinits[driver::to_string(static_cast<driver::ReinitCause>(i))] = c.reinits_by_cause[i];
-    char devid[8] = "";
-    if (st.devid)
-        std::snprintf(devid, sizeof devid, "0x%02X", *st.devid);
-    char address[8];
-    std::snprintf(address, sizeof address, "0x%02X", impl_->config.sensor.address);
-    return {
-        { "state", st.state_name },
-        { "source", impl_->source.description },
-        { "bus", impl_->source.bus->name() },
-        { "address", address },
-        { "devid", st.devid ? nlohmann::json(devid) : nlohmann::json(nullptr) },
-        { "last_error", st.last_error },
-        { "data_stuck", st.data_stuck },
-        { "interrupt", st.interrupt_name },
-        { "rate_hz", st.plan.output_hz },
-        { "native_hz", st.plan.native_hz },
-        { "rate_code", st.plan.rate_code },
-        { "averaging", st.plan.averaging },
-        { "watermark", st.plan.watermark },
-        { "fifo_slack_ms", st.plan.native_hz > 0 ? std::round(st.plan.fifo_slack_s * 1e4) / 10 : 0.0 },
-        { "scheduling", impl_->scheduling },
-        { "range_g", st.range_g },
-        { "full_resolution", st.full_resolution },
-        { "lsb_per_g", st.lsb_per_g },
-        { "last_sample_mono", static_cast<double>(st.last_sample_ns) / 1e9 },
-        { "counters",
-            {
-                { "samples", c.output_samples },
-                { "device_samples", c.device_samples },
-                { "lost_device_samples", c.lost_device_samples },
-                { "gaps", c.gaps },
-                { "dropped_partial_blocks", c.dropped_partial_blocks },
-                { "saturated_samples", c.saturated_samples },
-                { "overruns", c.overruns },
-                { "i2c_errors", c.i2c_errors },
-                { "i2c_retries", c.i2c_retries },
-                { "i2c_failures", c.i2c_failures },
-                { "interrupts", c.interrupts },
-                { "interrupt_errors", c.interrupt_errors },
-                { "missed_interrupts", c.missed_interrupts },
-                { "block_polls", c.block_polls },
-                { "verifies", c.verifies },
-                { "probe_failures", c.probe_failures },
-                { "configure_failures", c.configure_failures },
-                { "reinits", c.reinits },
-                { "reinits_by_cause", reinits },
-            } },
-    };
+    nlohmann::json j = impl_->backend->status_json();
+    j["source"] = impl_->source.description;
+    j["scheduling"] = impl_->scheduling;
+    return j;
 }
 
 } // namespace acceld::daemon

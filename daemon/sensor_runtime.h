@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// The sensor side of acceld: the source acceld_main.cpp chose (the kernel's /dev/i2c-N or the simulated
-// ADXL345, daemon/sensor_source.h) and the driver's Sampler writing the ring. The daemon's event loop
-// services the sampler itself (fd(), timeout_ms(), service()): one thread takes the interrupt and sends the
-// sample, so a sample costs one wake-up, not two.
+// The sensor side of acceld: the source acceld_main.cpp chose (the ADXL345 through the kernel's /dev/i2c-N
+// or simulated, or an accelerometer through its IIO device; daemon/sensor_source.h) and its backend's
+// sampler writing the ring. The daemon's event loop services the sampler itself (fd(), timeout_ms(),
+// service()): one thread takes the interrupt and sends the sample, so a sample costs one wake-up, not two.
 #pragma once
 
 #include <atomic>
@@ -30,7 +30,7 @@ inline constexpr double kRealtimeBelowSlackS = 0.1;
 
 class SensorRuntime {
 public:
-    // Samples `source` (real or simulated, as acceld_main.cpp chose) at config.sensor.rate_hz.
+    // Samples `source` (whichever acceld_main.cpp chose) at config.sensor.rate_hz.
     static Result<std::unique_ptr<SensorRuntime>> create(const Config& config, SensorSource source);
     ~SensorRuntime();
     SensorRuntime(const SensorRuntime&) = delete;
@@ -62,7 +62,8 @@ public:
 
     // The sampler's state and counters, and the configuration in force.
     nlohmann::json status_json() const;
-    // Who makes the samples (calibrations are tied to it); devid -1 until the part was read.
+    // Who makes the samples (calibrations are tied to it); devid -1 until the part was read, the IIO
+    // scale empty until the device was found.
     calib::SensorIdentity identity() const;
     std::string state() const; // the sampler's state name ("streaming", "absent", ...)
     bool absent() const;

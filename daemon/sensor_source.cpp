@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "calib/recording.h"
+#include "daemon/adxl345_backend.h"
 #include "daemon/log.h"
 #include "driver/gpio_interrupt.h"
 #include "driver/i2c_dev_bus.h"
@@ -54,15 +55,19 @@ private:
 };
 
 // The simulated device built from `simc`, its INT line the configured pin.
-SensorSource simulated_source(const Config& config, sim::SimConfig simc, std::string description)
+Result<SensorSource> simulated_source(const Config& config, sim::SimConfig simc, std::string description)
 {
     SensorSource source;
     source.description = std::move(description);
-    source.device_clock = std::make_unique<MonotonicClock>();
-    auto device = std::make_unique<sim::SimulatedAdxl345>(*source.device_clock, std::move(simc));
+    auto device_clock = std::make_unique<MonotonicClock>();
+    auto device = std::make_unique<sim::SimulatedAdxl345>(*device_clock, std::move(simc));
     source.simulated = device.get();
-    source.interrupt = &device->int_line(config.interrupt.pin);
-    source.bus = std::move(device);
+    driver::InterruptSource* int_line = &device->int_line(config.interrupt.pin);
+    auto backend
+        = Adxl345Backend::create(config, std::move(device_clock), std::move(device), nullptr, int_line, true);
+    if (!backend)
+        return backend.error();
+    source.backend = std::move(*backend);
     return source;
 }
 
@@ -79,16 +84,19 @@ Result<SensorSource> real_sensor(const Config& config)
     char where[64];
     std::snprintf(where, sizeof where, "ADXL345 at 0x%02X on ", config.sensor.address);
     source.description = where + config.sensor.bus;
-    source.bus = std::make_unique<ReopeningBus>(config.sensor.bus);
+    std::unique_ptr<driver::InterruptSource> interrupt;
     if (!config.interrupt.chip.empty()) {
         auto gpio = driver::GpioInterrupt::open(config.interrupt.chip, config.interrupt.line);
-        if (gpio) {
-            source.own_interrupt = std::move(*gpio);
-            source.interrupt = source.own_interrupt.get();
-        } else {
+        if (gpio)
+            interrupt = std::move(*gpio);
+        else
             log::error(gpio.error().message() + "; polling the FIFO on a timer instead");
-        }
     }
+    auto backend = Adxl345Backend::create(config, nullptr, std::make_unique<ReopeningBus>(config.sensor.bus),
+        std::move(interrupt), nullptr, false);
+    if (!backend)
+        return backend.error();
+    source.backend = std::move(*backend);
     return source;
 }
 
@@ -124,8 +132,10 @@ Result<SensorSource> replayed_sensor(const Config& config, const std::string& pa
     simc.motion = std::make_shared<sim::Replay>(std::vector<sim::ReplayPoint> { { 0.0, rec->h.front() } });
     simc.error_model = sim::ErrorModel::ideal();
     simc.name = "replay " + path;
-    SensorSource source = simulated_source(config, std::move(simc), "replay of " + path);
-    source.replay = std::make_shared<sim::Replay>(std::move(points));
+    auto source = simulated_source(config, std::move(simc), "replay of " + path);
+    if (!source)
+        return source.error();
+    source->replay = std::make_shared<sim::Replay>(std::move(points));
     return source;
 }
 

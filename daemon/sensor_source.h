@@ -1,17 +1,16 @@
 // SPDX-License-Identifier: MIT
 // Where the samples come from, chosen once by acceld_main.cpp: the real ADXL345 on /dev/i2c-N with its
 // INT line through libgpiod, or the simulated one (sim/, a test fixture and demo mode) behind the same
-// driver::I2cBus and driver::InterruptSource seams. SensorRuntime takes either and never asks which.
+// driver::I2cBus and driver::InterruptSource seams. Each is a SensorBackend (daemon/sensor_backend.h);
+// SensorRuntime takes any and never asks which.
 #pragma once
 
 #include <memory>
 #include <string>
 
-#include "common/clock.h"
 #include "common/status.h"
 #include "daemon/config.h"
-#include "driver/i2c_bus.h"
-#include "driver/interrupt_source.h"
+#include "daemon/sensor_backend.h"
 
 namespace acceld::sim {
 class Motion;
@@ -22,12 +21,8 @@ namespace acceld::daemon {
 
 struct SensorSource {
     std::string description; // "ADXL345 at 0x53 on /dev/i2c-1", "simulated ADXL345, scenario level"
-    // The simulated device's clock; declared before `bus`, which holds a reference to it.
-    std::unique_ptr<MonotonicClock> device_clock;
-    std::unique_ptr<driver::I2cBus> bus;
-    std::unique_ptr<driver::InterruptSource> own_interrupt;
-    driver::InterruptSource* interrupt = nullptr; // own_interrupt, the simulated INT line, or null (timer)
-    // The simulated device (owned by `bus`) for poses and faults; null on the real sensor.
+    std::unique_ptr<SensorBackend> backend;
+    // The simulated device (owned by `backend`) for poses and faults; null on a real sensor.
     sim::SimulatedAdxl345* simulated = nullptr;
     // --replay: the recording to play once a client watches; the device holds its first value until then.
     std::shared_ptr<const sim::Motion> replay;
