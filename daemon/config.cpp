@@ -153,6 +153,20 @@ Result<LogLevel> parse_log_level(std::string_view name)
         EINVAL, "unknown log level " + quoted_excerpt(name) + " (error, warning, notice, info, debug)");
 }
 
+std::string_view sensor_backend_name(SensorBackendKind kind)
+{
+    return kind == SensorBackendKind::kIio ? "iio" : "i2c-dev";
+}
+
+Result<SensorBackendKind> parse_sensor_backend(std::string_view name)
+{
+    if (name == "i2c-dev")
+        return SensorBackendKind::kI2cDev;
+    if (name == "iio")
+        return SensorBackendKind::kIio;
+    return Error(EINVAL, quoted_excerpt(name) + " is not a backend (i2c-dev, iio)");
+}
+
 std::string_view log_level_name(LogLevel level)
 {
     switch (level) {
@@ -296,6 +310,21 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
         auto& c = cfg.sensor;
         int64_t address = c.address;
         int64_t ring = static_cast<int64_t>(c.ring_capacity);
+        std::string backend(sensor_backend_name(c.backend));
+        if (!(s = t.read("backend", backend, [&](const std::string& v) {
+                auto b = parse_sensor_backend(v);
+                if (!b)
+                    return b.error().message();
+                c.backend = *b;
+                return std::string();
+            })))
+            return s.error();
+        if (!(s = t.read("iio_device", c.iio_device, [](const std::string& v) {
+                return v.empty() ? "must not be empty (an IIO name such as \"adxl345\", \"iio:deviceN\" or a "
+                                   "sysfs directory)"
+                                 : "";
+            })))
+            return s.error();
         if (!(s = t.read(
                   "bus", c.bus, [](const std::string& v) { return v.empty() ? "must not be empty" : ""; })))
             return s.error();
@@ -338,6 +367,11 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
             return s.error();
         c.address = static_cast<uint8_t>(address);
         c.ring_capacity = static_cast<size_t>(ring);
+        if (c.backend == SensorBackendKind::kIio && c.iio_device.empty())
+            return Error(EINVAL,
+                std::string(origin)
+                    + ": sensor.backend = \"iio\" needs sensor.iio_device: the device's IIO name (such as "
+                      "\"adxl345\"), \"iio:deviceN\" or its sysfs directory");
     }
     {
         TableReader t = reader("interrupt");

@@ -15,7 +15,16 @@ namespace acceld::daemon {
 
 enum class LogLevel { kError = 3, kWarning = 4, kNotice = 5, kInfo = 6, kDebug = 7 };
 
+// How the daemon reads the sensor: the ADXL345's registers through /dev/i2c-N, or any accelerometer the
+// kernel drives, through its Industrial I/O device (docs/IIO.md).
+enum class SensorBackendKind { kI2cDev, kIio };
+std::string_view sensor_backend_name(SensorBackendKind kind); // "i2c-dev", "iio"
+Result<SensorBackendKind> parse_sensor_backend(std::string_view name);
+
 struct SensorConfig {
+    SensorBackendKind backend = SensorBackendKind::kI2cDev;
+    // backend "iio": the device by its IIO name ("adxl345"), "iio:deviceN", or its sysfs directory.
+    std::string iio_device;
     std::string bus = "/dev/i2c-1";
     uint8_t address = 0x53;
     int range_g = 2;

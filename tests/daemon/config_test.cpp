@@ -15,6 +15,8 @@ TEST(Config, EmptyTextGivesTheDefaults)
 {
     auto c = parse_config("", "acceld.toml");
     ASSERT_TRUE(c.ok()) << c.error().message();
+    EXPECT_EQ(c->sensor.backend, SensorBackendKind::kI2cDev);
+    EXPECT_EQ(c->sensor.iio_device, "");
     EXPECT_EQ(c->sensor.bus, "/dev/i2c-1");
     EXPECT_EQ(c->sensor.address, 0x53);
     EXPECT_EQ(c->sensor.rate_hz, 40);
@@ -133,7 +135,29 @@ INSTANTIATE_TEST_SUITE_P(All, ConfigErrors,
         // Caught by the check, with the names it takes, not later as "unknown method".
         BadCase { "[calibration]\nmethod = \"bogus\"\n",
             "acceld.toml:2: calibration.method: \"bogus\" is not a method (auto, pso, pso12, six-position)" },
-        BadCase { "[calibration]\nmethod = \"\"\n", "calibration.method: \"\" is not a method" }));
+        BadCase { "[calibration]\nmethod = \"\"\n", "calibration.method: \"\" is not a method" },
+        BadCase { "[sensor]\nbackend = \"spi\"\n",
+            "acceld.toml:2: sensor.backend: \"spi\" is not a backend (i2c-dev, iio)" },
+        BadCase { "[sensor]\nbackend = \"iio\"\n", "sensor.backend = \"iio\" needs sensor.iio_device" },
+        BadCase { "[sensor]\nbackend = \"iio\"\niio_device = \"\"\n",
+            "acceld.toml:3: sensor.iio_device: must not be empty" }));
+
+// The two lines the i2c-dev backend's EBUSY error gives (a kernel driver owns the part) are a whole
+// configuration for the iio backend; the i2c-dev keys stay as they were, unused.
+TEST(Config, ReadsTheIioBackend)
+{
+    auto c = parse_config(
+        "[sensor]\nbackend = \"iio\"\niio_device = \"adxl345\"\nrate_hz = 20\n", "acceld.toml");
+    ASSERT_TRUE(c.ok()) << c.error().message();
+    EXPECT_EQ(c->sensor.backend, SensorBackendKind::kIio);
+    EXPECT_EQ(c->sensor.iio_device, "adxl345");
+    EXPECT_EQ(c->sensor.rate_hz, 20);
+    EXPECT_EQ(sensor_backend_name(c->sensor.backend), "iio");
+    auto path = parse_config(
+        "[sensor]\nbackend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device2\"\n", "acceld.toml");
+    ASSERT_TRUE(path.ok()) << path.error().message();
+    EXPECT_EQ(path->sensor.iio_device, "/sys/bus/iio/devices/iio:device2");
+}
 
 TEST(Config, ErrorsCutALongLine)
 {
@@ -264,6 +288,8 @@ TEST(Config, ShippedFileHoldsTheDefaults)
     auto shipped = load_config(ACCELD_SOURCE_DIR "/config/acceld.toml");
     ASSERT_TRUE(shipped.ok()) << shipped.error().message();
     const Config d;
+    EXPECT_EQ(shipped->sensor.backend, d.sensor.backend);
+    EXPECT_EQ(shipped->sensor.iio_device, d.sensor.iio_device);
     EXPECT_EQ(shipped->sensor.bus, d.sensor.bus);
     EXPECT_EQ(shipped->sensor.address, d.sensor.address);
     EXPECT_EQ(shipped->sensor.range_g, d.sensor.range_g);
