@@ -280,13 +280,28 @@ int cmd_status(const ClientOptions& o)
     const json& cnt = sen["counters"];
     std::printf("acceld %s, up %.0f s\n", s.value("release", "?").c_str(), num(s, "uptime"));
     std::printf("sensor:      %s, %s\n", sen.value("state", "?").c_str(), sen.value("source", "").c_str());
-    std::printf("rate:        %s (device %s, %g samples averaged), +-%d g %s, %g LSB/g\n",
-        hz(sen, "rate_hz").c_str(), hz(sen, "native_hz").c_str(), num(sen, "averaging"),
-        sen.value("range_g", 0), sen.value("full_resolution", false) ? "full resolution" : "10-bit",
-        num(sen, "lsb_per_g"));
-    std::printf("device:      DEVID %s, interrupt %s\n",
-        sen["devid"].is_string() ? sen["devid"].get<std::string>().c_str() : "unknown",
-        sen.value("interrupt", "").c_str());
+    if (sen.value("backend", "") == "iio") {
+        // Read through the kernel's driver: the mode, the rate asked and reached, what the driver took.
+        std::printf(
+            "rate:        %s asked, %s reached (%s, %g samples averaged at %s), %g LSB/g (scale %s)\n",
+            hz(sen, "rate_hz").c_str(), hz(sen, "achieved_hz").c_str(), sen.value("mode", "?").c_str(),
+            num(sen, "averaging"), hz(sen, "native_hz").c_str(), num(sen, "lsb_per_g"),
+            sen.value("scale", "?").c_str());
+        std::printf("device:      sampling_frequency %s, timestamps %s%s%s\n",
+            hz(sen, "sampling_frequency").c_str(), sen.value("timestamps", "").c_str(),
+            sen.value("sampling_frequency_note", "").empty() ? "" : "; ",
+            sen.value("sampling_frequency_note", "").c_str());
+        if (!sen.value("mode_note", "").empty())
+            std::printf("mode:        %s\n", sen.value("mode_note", "").c_str());
+    } else {
+        std::printf("rate:        %s (device %s, %g samples averaged), +-%d g %s, %g LSB/g\n",
+            hz(sen, "rate_hz").c_str(), hz(sen, "native_hz").c_str(), num(sen, "averaging"),
+            sen.value("range_g", 0), sen.value("full_resolution", false) ? "full resolution" : "10-bit",
+            num(sen, "lsb_per_g"));
+        std::printf("device:      DEVID %s, interrupt %s\n",
+            sen["devid"].is_string() ? sen["devid"].get<std::string>().c_str() : "unknown",
+            sen.value("interrupt", "").c_str());
+    }
     const json& cal = s["calibration"];
     if (cal.value("calibrated", false)) {
         std::printf("calibration: %s, made %s, residual %.4f g, %d poses\n", cal.value("method", "?").c_str(),
@@ -305,9 +320,14 @@ int cmd_status(const ClientOptions& o)
         "samples:     %llu published, %llu lost on the device, %llu gaps, %llu missed by the daemon\n",
         cnt.value("samples", 0ull), cnt.value("lost_device_samples", 0ull), cnt.value("gaps", 0ull),
         s["counters"].value("missed_by_daemon", 0ull));
-    std::printf("errors:      %llu I2C errors (%llu retries, %llu failures), %llu overruns, %llu re-inits\n",
-        cnt.value("i2c_errors", 0ull), cnt.value("i2c_retries", 0ull), cnt.value("i2c_failures", 0ull),
-        cnt.value("overruns", 0ull), cnt.value("reinits", 0ull));
+    if (sen.value("backend", "") == "iio")
+        std::printf("errors:      %llu read errors, %llu polls late, %llu re-inits\n",
+            cnt.value("read_errors", 0ull), cnt.value("missed_polls", 0ull), cnt.value("reinits", 0ull));
+    else
+        std::printf(
+            "errors:      %llu I2C errors (%llu retries, %llu failures), %llu overruns, %llu re-inits\n",
+            cnt.value("i2c_errors", 0ull), cnt.value("i2c_retries", 0ull), cnt.value("i2c_failures", 0ull),
+            cnt.value("overruns", 0ull), cnt.value("reinits", 0ull));
     std::printf("clients lost %llu messages for reading too slowly; %llu bad requests\n",
         s["counters"].value("dropped_messages", 0ull), s["counters"].value("bad_requests", 0ull));
     if (!sen.value("last_error", "").empty())
@@ -475,9 +495,13 @@ void print_calibration(const json& c)
     std::printf("calibration %s, method %s, made %s\n", c.value("path", "").c_str(),
         c.value("method", "?").c_str(), c.value("created", "?").c_str());
     const json& s = c["sensor"];
-    std::printf("sensor: %s at %s, DEVID %s, +-%d g %s\n", s.value("bus", "?").c_str(),
-        s.value("address", "?").c_str(), s.value("devid", "?").c_str(), s.value("range_g", 0),
-        s.value("full_resolution", false) ? "full resolution" : "10-bit");
+    if (s.contains("iio_name"))
+        std::printf("sensor: %s through its kernel driver (iio) on %s, in_accel_scale %s\n",
+            s.value("iio_name", "?").c_str(), s.value("bus", "?").c_str(), s.value("iio_scale", "?").c_str());
+    else
+        std::printf("sensor: %s at %s, DEVID %s, +-%d g %s\n", s.value("bus", "?").c_str(),
+            s.value("address", "?").c_str(), s.value("devid", "?").c_str(), s.value("range_g", 0),
+            s.value("full_resolution", false) ? "full resolution" : "10-bit");
     std::printf("residual %.4f g over %d samples in %d poses\n", num(c, "residual_g"), c.value("samples", 0),
         c.value("poses", 0));
     std::printf("g = K (h - b), h in counts:\n");
@@ -515,8 +539,13 @@ int cmd_calibration(const ClientOptions& o, const std::string& action, const std
         calib::CoefficientsFile f;
         const json& s = c.at("sensor");
         f.sensor.bus = s.at("bus").get<std::string>();
-        f.sensor.address = std::stoi(s.at("address").get<std::string>(), nullptr, 16);
-        f.sensor.devid = std::stoi(s.at("devid").get<std::string>(), nullptr, 16);
+        // Null where unknown: a device read through its kernel driver, with its IIO name and scale.
+        f.sensor.address
+            = s.at("address").is_null() ? -1 : std::stoi(s.at("address").get<std::string>(), nullptr, 16);
+        f.sensor.devid
+            = s.at("devid").is_null() ? -1 : std::stoi(s.at("devid").get<std::string>(), nullptr, 16);
+        f.sensor.iio_name = s.value("iio_name", "");
+        f.sensor.iio_scale = s.value("iio_scale", "");
         f.sensor.range_g = s.at("range_g").get<int>();
         f.sensor.full_resolution = s.at("full_resolution").get<bool>();
         f.sensor.lsb_per_g = s.at("lsb_per_g").get<double>();

@@ -9,6 +9,7 @@ set(daemon_sources
     adxl345_backend.cpp
     config.cpp
     health_watch.cpp
+    iio_backend.cpp
     listener.cpp
     log.cpp
     sensor_runtime.cpp

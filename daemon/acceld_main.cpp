@@ -140,10 +140,12 @@ int main(int argc, char** argv)
     pthread_sigmask(SIG_BLOCK, &mask, nullptr);
     std::signal(SIGPIPE, SIG_IGN);
 
-    // The one place that chooses the real sensor or the simulated one; nothing below asks again.
-    auto source = !replay.empty() ? replayed_sensor(config, replay)
-        : !simulate.empty()       ? simulated_sensor(config, simulate)
-                                  : real_sensor(config);
+    // The one place that chooses the sensor: simulated, or real through i2c-dev or its IIO device;
+    // nothing below asks again.
+    auto source = !replay.empty()                          ? replayed_sensor(config, replay)
+        : !simulate.empty()                                ? simulated_sensor(config, simulate)
+        : config.sensor.backend == SensorBackendKind::kIio ? iio_sensor(config)
+                                                           : real_sensor(config);
     if (!source) {
         log::error(source.error().message());
         return source.error().code() == ENOENT ? kExitUnavailable : kExitConfig;

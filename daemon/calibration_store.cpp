@@ -28,8 +28,40 @@ std::string hex(int v)
 
 } // namespace
 
+// A device read through its kernel driver (the iio backend): the same IIO name, bus and address where
+// sysfs gives them, and the same scale. Compared once the device was found (its scale read).
+std::string iio_identity_mismatch(const calib::SensorIdentity& file, const calib::SensorIdentity& sensor)
+{
+    auto where = [](const calib::SensorIdentity& s) {
+        return s.bus + (s.address >= 0 ? " " + hex(s.address) : std::string());
+    };
+    if (file.iio_name.empty() != sensor.iio_name.empty())
+        return file.iio_name.empty() ? "it was made through /dev/i2c-N (backend i2c-dev) on " + file.bus
+                + ", this sensor is read through " + "its kernel driver (backend iio)"
+                                     : "it was made on " + file.iio_name
+                + " through its kernel driver (backend iio), this sensor is read " + "through " + sensor.bus
+                + " (backend i2c-dev)";
+    // Not found yet: known by its name only when it was configured by name (not iio:deviceN or a path).
+    const bool by_name = sensor.iio_name.front() != '/' && sensor.iio_name.rfind("iio:device", 0) != 0;
+    if (sensor.iio_scale.empty() && !by_name)
+        return "";
+    if (file.iio_name != sensor.iio_name)
+        return "it was made on " + file.iio_name + ", this device is " + sensor.iio_name;
+    if (sensor.iio_scale.empty())
+        return ""; // the rest once it is found
+    if (file.bus != sensor.bus || file.address != sensor.address)
+        return "it was made on the " + file.iio_name + " at " + where(file) + ", this one is at "
+            + where(sensor);
+    if (file.iio_scale != sensor.iio_scale)
+        return "it was made at in_accel_scale " + file.iio_scale + ", the driver now gives "
+            + sensor.iio_scale;
+    return "";
+}
+
 std::string identity_mismatch(const calib::SensorIdentity& file, const calib::SensorIdentity& sensor)
 {
+    if (!file.iio_name.empty() || !sensor.iio_name.empty())
+        return iio_identity_mismatch(file, sensor);
     if (file.bus != sensor.bus)
         return "it was made on bus " + file.bus + ", this sensor is on " + sensor.bus;
     if (file.address != sensor.address)

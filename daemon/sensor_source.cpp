@@ -100,6 +100,21 @@ Result<SensorSource> real_sensor(const Config& config)
     return source;
 }
 
+Result<SensorSource> iio_sensor(const Config& config, const IioRoots& roots)
+{
+    auto backend = IioBackend::create(config, roots);
+    if (!backend)
+        return backend.error();
+    SensorSource source;
+    const calib::SensorIdentity id = (*backend)->identity();
+    source.description = "IIO device " + config.sensor.iio_device;
+    if (id.iio_name != config.sensor.iio_device)
+        source.description += " (" + id.iio_name + ")";
+    source.description += ", through its kernel driver";
+    source.backend = std::move(*backend);
+    return source;
+}
+
 Result<SensorSource> simulated_sensor(const Config& config, const std::string& scenario_name)
 {
     auto scenario = sim::make_scenario(scenario_name, config.simulation.seed);

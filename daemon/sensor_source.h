@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 // Where the samples come from, chosen once by acceld_main.cpp: the real ADXL345 on /dev/i2c-N with its
-// INT line through libgpiod, or the simulated one (sim/, a test fixture and demo mode) behind the same
-// driver::I2cBus and driver::InterruptSource seams. Each is a SensorBackend (daemon/sensor_backend.h);
-// SensorRuntime takes any and never asks which.
+// INT line through libgpiod, the simulated one (sim/, a test fixture and demo mode) behind the same
+// driver::I2cBus and driver::InterruptSource seams, or any accelerometer a kernel driver owns, through
+// its IIO device. Each is a SensorBackend (daemon/sensor_backend.h); SensorRuntime takes any and never
+// asks which.
 #pragma once
 
 #include <memory>
@@ -10,6 +11,7 @@
 
 #include "common/status.h"
 #include "daemon/config.h"
+#include "daemon/iio_backend.h"
 #include "daemon/sensor_backend.h"
 
 namespace acceld::sim {
@@ -36,6 +38,9 @@ struct SensorSource {
 // The ADXL345 at config.sensor.address on config.sensor.bus; a bus missing at start reads as an absent
 // sensor that keeps being probed. An INT line that cannot be opened is logged and the FIFO polled instead.
 Result<SensorSource> real_sensor(const Config& config);
+// config.sensor.iio_device through the kernel's IIO interface under `roots` (sensor.backend = "iio"); a
+// device missing at start reads as an absent sensor that keeps being looked for.
+Result<SensorSource> iio_sensor(const Config& config, const IioRoots& roots = {});
 // The simulated ADXL345 running `scenario` (sim::make_scenario's names), seeded by config.simulation.seed.
 Result<SensorSource> simulated_sensor(const Config& config, const std::string& scenario);
 // The simulated ADXL345 playing a recording of raw counts (t x y z) at config.sensor.rate_hz when it has

@@ -18,6 +18,20 @@ std::string hex(int v)
     return buf;
 }
 
+// The sensor a file belongs to: address and DEVID in hex, null where unknown (a device read through its
+// kernel driver), which also gives its IIO name and scale.
+json sensor_fields(const calib::SensorIdentity& s)
+{
+    json j = { { "bus", s.bus }, { "address", s.address >= 0 ? json(hex(s.address)) : json(nullptr) },
+        { "devid", s.devid >= 0 ? json(hex(s.devid)) : json(nullptr) }, { "range_g", s.range_g },
+        { "full_resolution", s.full_resolution }, { "lsb_per_g", s.lsb_per_g } };
+    if (!s.iio_name.empty()) {
+        j["iio_name"] = s.iio_name;
+        j["iio_scale"] = s.iio_scale;
+    }
+    return j;
+}
+
 // The coefficient file's fields as CALIBRATION carries them (addresses and DEVID in hex).
 json file_fields(const calib::CoefficientsFile& f)
 {
@@ -33,10 +47,7 @@ json file_fields(const calib::CoefficientsFile& f)
         { "matrix",
             { { K(0, 0), K(0, 1), K(0, 2) }, { K(1, 0), K(1, 1), K(1, 2) }, { K(2, 0), K(2, 1), K(2, 2) } } },
         { "bias", { b.x(), b.y(), b.z() } },
-        { "sensor",
-            { { "bus", f.sensor.bus }, { "address", hex(f.sensor.address) }, { "devid", hex(f.sensor.devid) },
-                { "range_g", f.sensor.range_g }, { "full_resolution", f.sensor.full_resolution },
-                { "lsb_per_g", f.sensor.lsb_per_g } } },
+        { "sensor", sensor_fields(f.sensor) },
     };
 }
 
@@ -190,8 +201,8 @@ json status_object(const StatusReport& s)
         { "calibration", calibration },
         { "session", session },
         { "config",
-            { { "bus", s.bus }, { "address", s.sensor.value("address", "") }, { "range_g", s.range_g },
-                { "full_resolution", s.full_resolution }, { "rate_hz", s.rate_hz },
+            { { "bus", s.bus }, { "address", s.sensor.contains("address") ? s.sensor["address"] : json("") },
+                { "range_g", s.range_g }, { "full_resolution", s.full_resolution }, { "rate_hz", s.rate_hz },
                 { "mount_matrix", s.mount_matrix }, { "gravity", s.gravity }, { "socket", s.socket },
                 { "state_dir", s.state_dir }, { "max_clients", s.max_clients },
                 { "idle_timeout_s", s.idle_timeout_s }, { "client_queue_bytes", s.client_queue_bytes } } },
