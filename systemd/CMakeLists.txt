@@ -47,7 +47,7 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/config/acceld.toml)
   install(FILES ${PROJECT_SOURCE_DIR}/config/acceld.toml DESTINATION ${ACCELD_CONFDIR})
 endif()
 # The guides the manual pages point to.
-foreach(guide RASPBERRY_PI.md PROTOCOL.md)
+foreach(guide RASPBERRY_PI.md PROTOCOL.md IIO.md)
   if(EXISTS ${PROJECT_SOURCE_DIR}/docs/${guide})
     install(FILES ${PROJECT_SOURCE_DIR}/docs/${guide} DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/doc/acceld)
   endif()
