@@ -21,6 +21,25 @@ The daemon reads the file when it starts: after a change, *systemctl restart acc
 
 # [sensor]
 
+*backend* = "i2c-dev"
+	How the sensor is read. "i2c-dev": acceld drives the ADXL345 itself through _/dev/i2c-N_ (its
+	FIFO, interrupt and register checks); the part must be free of any kernel driver. "iio": any
+	accelerometer a kernel driver owns (adxl345, mma8452, bmc150, lis3dh and others), through its
+	Industrial I/O device, by polling its raw attributes on a timer or, where it has a buffer and a
+	trigger, reading its buffer with the kernel's timestamps; *bus*, *address*, *range_g*,
+	*full_resolution* and *[interrupt]* are then not used. When a kernel driver owns the part, the
+	i2c-dev backend's error says so and gives the two lines for "iio". See _IIO.md_ in
+	_/usr/share/doc/acceld/_.
+
+*iio_device* = ""
+	With backend "iio", the device: its IIO name ("adxl345", as in
+	_/sys/bus/iio/devices/iio:device\*/name_), "iio:deviceN", or its sysfs directory. Required with
+	"iio". A device not found is reported as absent, naming the accelerometers found, and looked for
+	again every half second. The device's rate (*sampling_frequency*) is set from *rate_hz* by the
+	rule below, from the rates the driver lists; *accelctl status* gives the value in force and the
+	reason when the driver refused it. A calibration belongs to the device's IIO name, bus, address
+	and scale (*in_accel_scale*).
+
 *bus* = "/dev/i2c-1"
 	The I2C bus the ADXL345 is on. A bus or sensor missing at start is reported as absent in
 	*accelctl status* and probed again every half second; the daemon keeps serving.
@@ -36,7 +55,10 @@ The daemon reads the file when it starts: after a change, *systemctl restart acc
 
 *rate_hz* = 40
 	Output samples per second, 1 to 3200. The device runs at a native rate that is a multiple of it,
-	and the daemon averages blocks of device samples (40 Hz: 200 Hz, 5 samples averaged).
+	and the daemon averages blocks of device samples (40 Hz: 200 Hz, 5 samples averaged). With
+	backend "iio" the same rule picks the device's rate from the driver's list (the smallest listed
+	N x *rate_hz*, N up to 8, else the smallest listed rate of at least twice *rate_hz*, else the
+	fastest), and sysfs polling averages as many polls as the device makes samples in an output period.
 
 *ring_capacity* = 4096
 	Samples kept between the sampler and the clients (64 to 4194304).
