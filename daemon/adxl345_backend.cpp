@@ -11,8 +11,8 @@ namespace acceld::daemon {
 
 Adxl345Backend::Adxl345Backend(const Config& config, std::unique_ptr<MonotonicClock> device_clock,
     std::unique_ptr<driver::I2cBus> bus, std::unique_ptr<driver::InterruptSource> own_interrupt)
-    : config_(config.sensor)
-    , ring_(config.sensor.ring_capacity)
+    : SamplerBackend(config.sensor.ring_capacity)
+    , config_(config.sensor)
     , device_clock_(std::move(device_clock))
     , bus_(std::move(bus))
     , own_interrupt_(std::move(own_interrupt))
@@ -43,21 +43,6 @@ Result<std::unique_ptr<Adxl345Backend>> Adxl345Backend::create(const Config& con
     backend->sampler_ = std::make_unique<driver::Sampler>(*backend->bus_, sc, backend->clock_, backend->ring_,
         interrupt ? interrupt : backend->own_interrupt_.get());
     return backend;
-}
-
-std::string Adxl345Backend::state() const
-{
-    return sampler_->status().state_name;
-}
-
-bool Adxl345Backend::absent() const
-{
-    return sampler_->status().state == driver::SamplerState::kAbsent;
-}
-
-bool Adxl345Backend::data_stuck() const
-{
-    return sampler_->status().data_stuck;
 }
 
 calib::SensorIdentity Adxl345Backend::identity() const

@@ -16,7 +16,7 @@
 
 namespace acceld::daemon {
 
-class Adxl345Backend final : public SensorBackend {
+class Adxl345Backend final : public SamplerBackend<driver::Sampler> {
 public:
     // Samples the ADXL345 at config.sensor.address on `bus` at config.sensor.rate_hz; `interrupt` is the
     // INT line (owned by `own_interrupt` or by the bus's simulated device), or null for a timer.
@@ -27,19 +27,8 @@ public:
         std::unique_ptr<driver::InterruptSource> own_interrupt, driver::InterruptSource* interrupt,
         bool simulated);
 
-    const RingBuffer<driver::Sample>& ring() const override { return ring_; }
-    int poll_fd() const override { return sampler_->poll_fd(); }
-    int timeout_ms() const override { return sampler_->timeout_ms(); }
-    void step() override { sampler_->step(0); }
-    void tap_device_samples(RingBuffer<driver::DeviceSample>* ring) override
-    {
-        sampler_->tap_device_samples(ring);
-    }
-    driver::RatePlan plan() const override { return sampler_->plan(); }
+    ~Adxl345Backend() override { sampler_.reset(); } // before the bus it holds
     std::string buffer_name() const override { return "the FIFO"; }
-    std::string state() const override;
-    bool absent() const override;
-    bool data_stuck() const override;
     calib::SensorIdentity identity() const override;
     nlohmann::json status_json() const override;
 
@@ -48,13 +37,10 @@ private:
         std::unique_ptr<driver::I2cBus> bus, std::unique_ptr<driver::InterruptSource> own_interrupt);
 
     SensorConfig config_;
-    MonotonicClock clock_;
-    RingBuffer<driver::Sample> ring_;
     // The simulated device's clock, declared before `bus_`, which holds a reference to it.
     std::unique_ptr<MonotonicClock> device_clock_;
     std::unique_ptr<driver::I2cBus> bus_;
     std::unique_ptr<driver::InterruptSource> own_interrupt_;
-    std::unique_ptr<driver::Sampler> sampler_;
 };
 
 } // namespace acceld::daemon

@@ -39,8 +39,8 @@ calib::SensorIdentity iio_identity(const driver::IioStatus& st)
 }
 
 IioBackend::IioBackend(const Config& config)
-    : config_(config.sensor)
-    , ring_(config.sensor.ring_capacity)
+    : SamplerBackend(config.sensor.ring_capacity)
+    , config_(config.sensor)
 {
 }
 
@@ -58,21 +58,6 @@ Result<std::unique_ptr<IioBackend>> IioBackend::create(const Config& config, con
     // The first look at once: the device's counts per g and identity are known before anything asks.
     backend->sampler_->step(0);
     return backend;
-}
-
-std::string IioBackend::state() const
-{
-    return sampler_->status().state_name;
-}
-
-bool IioBackend::absent() const
-{
-    return sampler_->status().state == driver::SamplerState::kAbsent;
-}
-
-bool IioBackend::data_stuck() const
-{
-    return sampler_->status().data_stuck;
 }
 
 calib::SensorIdentity IioBackend::identity() const

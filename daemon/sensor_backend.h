@@ -4,14 +4,17 @@
 // SensorRuntime and everything above it (the event loop, calibration, health, the socket) use only this.
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "calib/reading.h"
+#include "common/clock.h"
 #include "common/ring_buffer.h"
 #include "driver/rate_plan.h"
 #include "driver/sample.h"
+#include "driver/sampler.h"
 
 namespace acceld::daemon {
 
@@ -41,6 +44,35 @@ public:
     virtual calib::SensorIdentity identity() const = 0;
     // The backend's part of STATUS's "sensor" object: state, device, rate plan, counters.
     virtual nlohmann::json status_json() const = 0;
+};
+
+// What a backend only forwards to its sampler (driver::Sampler and driver::IioSampler have the same
+// poll_fd, timeout_ms, step, plan and status shape), with the ring the sampler writes and its clock.
+// The backend builds sampler_ and says its identity and STATUS.
+template <typename SamplerT> class SamplerBackend : public SensorBackend {
+public:
+    const RingBuffer<driver::Sample>& ring() const override { return ring_; }
+    int poll_fd() const override { return sampler_->poll_fd(); }
+    int timeout_ms() const override { return sampler_->timeout_ms(); }
+    void step() override { sampler_->step(0); }
+    void tap_device_samples(RingBuffer<driver::DeviceSample>* ring) override
+    {
+        sampler_->tap_device_samples(ring);
+    }
+    driver::RatePlan plan() const override { return sampler_->plan(); }
+    std::string state() const override { return sampler_->status().state_name; }
+    bool absent() const override { return sampler_->status().state == driver::SamplerState::kAbsent; }
+    bool data_stuck() const override { return sampler_->status().data_stuck; }
+
+protected:
+    explicit SamplerBackend(size_t ring_capacity)
+        : ring_(ring_capacity)
+    {
+    }
+
+    MonotonicClock clock_;
+    RingBuffer<driver::Sample> ring_;
+    std::unique_ptr<SamplerT> sampler_;
 };
 
 } // namespace acceld::daemon
