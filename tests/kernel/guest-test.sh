@@ -541,6 +541,7 @@ note "MQTT bridge checked after $(elapsed) s"
 kill "$player_pid" 2>/dev/null
 wait "$player_pid" 2>/dev/null
 note "$(tail -n1 "$player_dir/player.log")"
+. /opt/acceld-test/iio.sh && iio_backend_test # the iio backend on Debian's adxl345_i2c and mma8452
 if [ "$failures" -ne 0 ]; then
     journalctl -u acceld.service --no-pager -o cat 2>/dev/null | tail -n 30 | sed 's/^/#   journal: /'
 fi

@@ -44,7 +44,7 @@ export DEBIAN_FRONTEND=noninteractive
 # --- Host packages, and the kernel version resolved now (superseded versions leave the archive). ---
 step "host packages"
 host_packages=(qemu-system-x86 debootstrap e2fsprogs cpio busybox-static kmod xz-utils
-               build-essential bc flex bison libelf-dev dpkg-dev fakeroot)
+               build-essential bc flex bison libelf-dev dpkg-dev fakeroot acpica-tools)
 $sudo apt-get update -qq
 $sudo apt-get install -y -qq --no-install-recommends "${host_packages[@]}" >/dev/null
 image_pkg=$(apt-cache depends linux-image-amd64 | sed -n 's/^ *Depends: \(linux-image-[0-9].*\)$/\1/p' | head -n1)
@@ -144,6 +144,10 @@ cp "$deb" rootfs/opt/acceld-test/acceld.deb
 cp "$here/guest-test.sh" sensor_player rootfs/opt/acceld-test/
 cp "$here/acceld-kernel-test.service" rootfs/etc/systemd/system/
 ln -sf ../acceld-kernel-test.service rootfs/etc/systemd/system/multi-user.target.wants/acceld-kernel-test.service
+# The iio backend's part (tests/kernel/iio.sh): its register player, and the ACPI table of its ADXL345.
+gcc -static -O2 -Wall -Wextra -Werror -o iio_player "$here/iio_player.c" || die "iio_player did not build"
+iasl -p adxl345-ssdt "$here/adxl345-ssdt.asl" >iasl.log 2>&1 || { cat iasl.log; die "the ACPI table did not build"; }
+cp "$here/iio.sh" iio_player rootfs/opt/acceld-test/
 
 step "disk image"
 truncate -s 2G rootfs.img
@@ -171,7 +175,7 @@ timeout "$timeout_s" qemu-system-x86_64 -machine q35 -accel tcg -cpu max -smp 2 
   -nographic -no-reboot -monitor none -serial stdio -nic none \
   -kernel "$vmlinuz" -initrd initrd.img \
   -append "console=ttyS0 root=/dev/vda rw quiet loglevel=3 systemd.show_status=0 panic=-1" \
-  -drive file=rootfs.img,format=raw,if=virtio </dev/null >serial.log 2>&1
+  -drive file=rootfs.img,format=raw,if=virtio -acpitable file=adxl345-ssdt.aml </dev/null >serial.log 2>&1
 qemu_rc=$?
 set -e
 tr -d '\r' <serial.log >serial.txt
