@@ -5,9 +5,11 @@
 # Never the daemon's library, never libsystemd.
 add_library(acceld_cli STATIC
   client_commands.cpp
+  daemon_wait.cpp
   exit_codes.cpp
   fit_command.cpp
   noise_command.cpp
+  option_checks.cpp
   probe_command.cpp)
 target_link_libraries(acceld_cli PUBLIC acceld_protocol acceld_calib acceld_driver acceld_sim acceld_common
                       CLI11::CLI11 nlohmann_json::nlohmann_json)

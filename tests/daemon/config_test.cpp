@@ -140,7 +140,19 @@ INSTANTIATE_TEST_SUITE_P(All, ConfigErrors,
             "acceld.toml:2: sensor.backend: \"spi\" is not a backend (i2c-dev, iio)" },
         BadCase { "[sensor]\nbackend = \"iio\"\n", "sensor.backend = \"iio\" needs sensor.iio_device" },
         BadCase { "[sensor]\nbackend = \"iio\"\niio_device = \"\"\n",
-            "acceld.toml:3: sensor.iio_device: must not be empty" }));
+            "acceld.toml:3: sensor.iio_device: must not be empty" },
+        // Every session of the configured method must be able to end in a fit: pso and pso12 fit from 9.
+        BadCase { "[calibration]\nmethod = \"pso\"\nposes = 6\n",
+            "acceld.toml:3: calibration.poses: 6 is fewer than method pso fits from (9)" },
+        BadCase { "[calibration]\nposes = 8\nmethod = \"pso12\"\n",
+            "acceld.toml:2: calibration.poses: 8 is fewer than method pso12 fits from (9)" },
+        // TOML's nan and inf are numbers; no setting takes them.
+        BadCase { "[calibration]\ncapture_s = nan\n",
+            "acceld.toml:2: calibration.capture_s: must be a finite number" },
+        BadCase { "[socket]\nidle_timeout_s = inf\n",
+            "acceld.toml:2: socket.idle_timeout_s: must be a finite number" },
+        BadCase {
+            "[simulation]\nmove_s = -nan\n", "acceld.toml:2: simulation.move_s: must be a finite number" }));
 
 // The two lines the i2c-dev backend's EBUSY error gives (a kernel driver owns the part) are a whole
 // configuration for the iio backend; the i2c-dev keys stay as they were, unused.
