@@ -111,6 +111,7 @@ calibrate_six() {
     done
     wait "$client"
     local rc=$?
+    iio_play "0 0 $g" # back at rest, z up, for the checks after
     jq -r 'select(.state == "captured" or .state == "rejected") | .message' "$out" 2>/dev/null | tail -n 8
     jq -c 'select(.class == "CALIBRATION") | {applied, poses: .fit.poses, residual_g, bias, sensor}' "$out"
     tail -n 2 "$out"

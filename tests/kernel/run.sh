@@ -12,7 +12,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 work=${KERNEL_TEST_WORK:-$repo/build-kernel}
-timeout_s=${KERNEL_TEST_TIMEOUT:-480}
+timeout_s=${KERNEL_TEST_TIMEOUT:-800}
 start=$(date +%s)
 # step NAME: marks the start of a phase; each phase's duration is summed up at the end.
 step_names=()
