@@ -6,10 +6,12 @@ set(daemon_sources
     calibration_controller.cpp
     calibration_session.cpp
     calibration_store.cpp
+    adxl345_backend.cpp
     client_table.cpp
     config.cpp
     fanout.cpp
     health_watch.cpp
+    iio_backend.cpp
     listener.cpp
     log.cpp
     sensor_runtime.cpp

@@ -8,13 +8,13 @@
 # dm-log-writes and dm-flakey (tests/kernel/power-cut.sh; log_replay.c and save_stepper.c, built here).
 # usage: tests/kernel/run.sh [ACCELD_DEB]   (default: build it with packaging/build-deb.sh)
 # Prints the guest's "ok"/"not ok" lines and one "N passed, N failed" line; exits 1 on any failure.
-# Environment: KERNEL_TEST_WORK (default build-kernel/ in the checkout), KERNEL_TEST_TIMEOUT (s, 1320),
+# Environment: KERNEL_TEST_WORK (default build-kernel/ in the checkout), KERNEL_TEST_TIMEOUT (s, 1980),
 # POWER_CUT_* (passed to the guest: see tests/kernel/power-cut.sh).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 work=${KERNEL_TEST_WORK:-$repo/build-kernel}
-timeout_s=${KERNEL_TEST_TIMEOUT:-1320}
+timeout_s=${KERNEL_TEST_TIMEOUT:-1980}
 start=$(date +%s)
 # step NAME: marks the start of a phase; each phase's duration is summed up at the end.
 step_names=()
@@ -46,7 +46,7 @@ export DEBIAN_FRONTEND=noninteractive
 # --- Host packages, and the kernel version resolved now (superseded versions leave the archive). ---
 step "host packages"
 host_packages=(qemu-system-x86 debootstrap e2fsprogs cpio busybox-static kmod xz-utils
-               build-essential bc flex bison libelf-dev dpkg-dev fakeroot)
+               build-essential bc flex bison libelf-dev dpkg-dev fakeroot acpica-tools)
 $sudo apt-get update -qq
 $sudo apt-get install -y -qq --no-install-recommends "${host_packages[@]}" >/dev/null
 image_pkg=$(apt-cache depends linux-image-amd64 | sed -n 's/^ *Depends: \(linux-image-[0-9].*\)$/\1/p' | head -n1)
@@ -158,6 +158,10 @@ cp "$here/guest-test.sh" "$here/client-library.sh" "$here/power-cut.sh" sensor_p
 env | grep -E '^POWER_CUT_[A-Z]+=[0-9A-Za-z/._-]*$' >rootfs/opt/acceld-test/power-cut.env || true
 cp "$here/acceld-kernel-test.service" rootfs/etc/systemd/system/
 ln -sf ../acceld-kernel-test.service rootfs/etc/systemd/system/multi-user.target.wants/acceld-kernel-test.service
+# The iio backend's part (tests/kernel/iio.sh): its register player, and the ACPI table of its ADXL345.
+gcc -static -O2 -Wall -Wextra -Werror -o iio_player "$here/iio_player.c" || die "iio_player did not build"
+iasl -p adxl345-ssdt "$here/adxl345-ssdt.asl" >iasl.log 2>&1 || { cat iasl.log; die "the ACPI table did not build"; }
+cp "$here/iio.sh" iio_player rootfs/opt/acceld-test/
 
 step "disk image"
 truncate -s 2G rootfs.img
@@ -185,7 +189,7 @@ timeout "$timeout_s" qemu-system-x86_64 -machine q35 -accel tcg -cpu max -smp 2 
   -nographic -no-reboot -monitor none -serial stdio -nic none \
   -kernel "$vmlinuz" -initrd initrd.img \
   -append "console=ttyS0 root=/dev/vda rw quiet loglevel=3 systemd.show_status=0 panic=-1" \
-  -drive file=rootfs.img,format=raw,if=virtio </dev/null >serial.log 2>&1
+  -drive file=rootfs.img,format=raw,if=virtio -acpitable file=adxl345-ssdt.aml </dev/null >serial.log 2>&1
 qemu_rc=$?
 set -e
 tr -d '\r' <serial.log >serial.txt
