@@ -175,7 +175,17 @@ int run_fleet(FleetOptions o)
             r = raw->loop_write();
         if (r == MOSQ_ERR_SUCCESS)
             r = raw->loop_misc();
-        if (r != MOSQ_ERR_SUCCESS && connack <= 0) {
+        if (r != MOSQ_ERR_SUCCESS && connack < 0) {
+            // Lost before the broker answered (a TLS peer that resets the handshake, a listener that
+            // closes at once): not a fleet, a broker that cannot be reached.
+            std::fprintf(stderr,
+                "accelctl fleet: %s closed the connection before answering: the broker cannot be reached "
+                "(%s)\n",
+                o.broker.url.c_str(), MqttClient::describe(r).c_str());
+            rc = kExitUnavailable;
+            break;
+        }
+        if (r != MOSQ_ERR_SUCCESS && connack == 0) {
             std::fprintf(
                 stderr, "accelctl fleet: %s: %s\n", o.broker.url.c_str(), MqttClient::describe(r).c_str());
             rc = kExitUnavailable;

@@ -97,8 +97,10 @@ TEST(Fleet, SixteenBoardsThroughKillAndBrokerRestart)
     Board& victim = *boards[0];
     const double killed = unix_now();
     victim.bridge().signal(SIGKILL);
+    // Only what came after the kill: a board may have said offline before (readings that stalled for
+    // 3 s while sixteen daemons started on a loaded machine).
     auto off = sub.wait_for(victim.prefix() + "/availability", static_cast<int>(kKeepalive * 1500 + 3000),
-        [](const Message& m) { return m.payload == "offline"; });
+        [&](const Message& m) { return m.payload == "offline" && m.received >= killed; });
     ASSERT_TRUE(off) << "no offline from the will";
     // Slack for the broker's own once-a-second keep-alive sweep.
     EXPECT_LE(off->received - killed, 1.5 * kKeepalive + 1.0)
@@ -111,7 +113,7 @@ TEST(Fleet, SixteenBoardsThroughKillAndBrokerRestart)
     const double stopped_at = unix_now();
     frozen.bridge().signal(SIGSTOP);
     auto gone = sub.wait_for(frozen.prefix() + "/availability", static_cast<int>(kKeepalive * 2500 + 3000),
-        [](const Message& m) { return m.payload == "offline"; });
+        [&](const Message& m) { return m.payload == "offline" && m.received >= stopped_at; });
     ASSERT_TRUE(gone) << "no offline from the keep-alive";
     EXPECT_GE(gone->received - stopped_at, kKeepalive - 1.0) << "too early for a keep-alive";
     // The MQTT specification says 1.5 keep-alives; mosquitto 2.0 sweeps its clients' keep-alives in
