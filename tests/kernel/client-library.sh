@@ -12,8 +12,10 @@ check "pkg-config finds acceld in /usr/lib/$multiarch" \
 check "cc tilt.c \$(pkg-config --cflags --libs acceld) builds the installed example warning-free" \
     bash -c 'cc -Wall -Wextra -Werror /usr/share/doc/libacceld-dev/examples/tilt.c \
         $(pkg-config --cflags --libs acceld) -o /tmp/tilt'
+# Debian 12 merged /usr: the loader may name the library by /lib/..., the same file.
 check "tilt runs on the installed /usr/lib/$multiarch/libacceld.so.0" \
-    bash -c "ldd /tmp/tilt | grep -q ' /usr/lib/$multiarch/libacceld.so.0 '"
+    bash -c "lib=\$(ldd /tmp/tilt | awk '\$1 == \"libacceld.so.0\" { print \$3 }') && test -n \"\$lib\" &&
+        test \"\$(realpath \"\$lib\")\" = \"\$(realpath /usr/lib/$multiarch/libacceld.so.0)\""
 
 # A roll of 30 degrees: y = 128, z = 222 counts (256 a g) is atan2(128, 222) = 29.97 degrees.
 check "accelctl read follows the player to a 30 degree roll (0, 128, 222)" follows_harness 0 128 222
