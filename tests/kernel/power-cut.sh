@@ -21,7 +21,8 @@
 # before the operation or after it, and as after it once the operation's last step had returned.
 #
 # Settings, from run.sh's environment: POWER_CUT_LIVE, the live cuts (4; the replayed ones are every disk
-# state of the recording, about 105); POWER_CUT_SEED (26), which draws them; POWER_CUT_KEEP, a directory
+# state of the recording, 95 to 110); POWER_CUT_MIN, the fewest cuts in all (100: more live cuts make up
+# what the replayed ones leave short); POWER_CUT_SEED (26), which draws them; POWER_CUT_KEEP, a directory
 # (in the guest) to keep the log, the images and the plan in.
 
 pc_root=/run/acceld-power # a tmpfs of its own: the images, the log, the stepper's log
@@ -40,6 +41,7 @@ pc_subjects=(calibration export)
 [ -r /opt/acceld-test/power-cut.env ] && . /opt/acceld-test/power-cut.env
 pc_seed=${POWER_CUT_SEED:-26}
 pc_live_cuts=${POWER_CUT_LIVE:-4}
+pc_min_cuts=${POWER_CUT_MIN:-100}
 pc_socket=/run/acceld/acceld.sock # where the probes and operations ask: systemd's socket, or $pc_hand_socket
 pc_hand_socket=$pc_root/run/acceld.sock
 
@@ -674,12 +676,15 @@ power_cut_test() {
             "ms, start and probe $((pc_ms_start / pc_cuts)) ms, stop and unmount $((pc_ms_stop / pc_cuts)) ms"
         note "$pc_cuts disk states replayed, the daemon started on each, in $((SECONDS - t_part)) s"
         replayed=$pc_cuts
+        # The recording's disk states vary with the writes its saves took: live cuts make up the rest.
+        [ $((replayed + pc_live_cuts)) -lt "$pc_min_cuts" ] && pc_live_cuts=$((pc_min_cuts - replayed))
         t_part=$SECONDS
         pc_live || not_ok "the live power cuts could not be set up: ${pc_why%; }"
         note "$((pc_cuts - replayed)) live cuts in $((SECONDS - t_part)) s: $(printf '%s; ' "${pc_live_moments[@]}")"
         note "after the cuts: $pc_removed_temporaries times a temporary file the daemon removed at its start," \
             "$pc_export_temporaries times an export's temporary file left beside the export"
         for key in "${!pc_tally[@]}"; do echo "$key: ${pc_tally[$key]}"; done | sort | sed 's/^/#   /'
+        [ "$pc_cuts" -ge "$pc_min_cuts" ] || not_ok "only $pc_cuts power cuts, fewer than $pc_min_cuts"
         [ "$pc_failed" -eq 0 ] &&
             ok "$pc_cuts power cuts ($replayed replayed, $((pc_cuts - replayed)) live): after each the daemon started and every subject was the old or the new, whole"
     fi
