@@ -89,7 +89,7 @@ std::string iio_config(const std::string& device)
 std::optional<std::array<int, 3>> pose_asked(const std::string& instruction, int counts_per_g)
 {
     const size_t at = instruction.find(" axis points straight up");
-    if (at < 2)
+    if (at == std::string::npos || at < 2)
         return std::nullopt;
     const int sign = instruction[at - 2] == '-' ? -1 : 1;
     const int axis = instruction[at - 1] - 'X';
