@@ -9,6 +9,10 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
+# RelWithDebInfo carries line tables only (-g1): enough for backtraces, sanitizer reports and perf. Full -g
+# (every local's location in every Eigen and JSON template) costs half as much compile time again, and the
+# packages are stripped anyway.
+include(cmake/line_tables.cmake)
 
 option(ACCELD_WERROR "Treat compiler warnings as errors" OFF)
 option(ACCELD_BUILD_TESTS "Build the GoogleTest suites" ON)

@@ -16,6 +16,7 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
+include(${PROJECT_SOURCE_DIR}/../cmake/line_tables.cmake)
 
 get_filename_component(ACCELD_ROOT ${PROJECT_SOURCE_DIR}/.. ABSOLUTE)
 
