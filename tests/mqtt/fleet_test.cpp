@@ -46,7 +46,7 @@ TEST(Fleet, SixteenBoardsThroughKillAndBrokerRestart)
     std::vector<std::unique_ptr<Board>> boards;
     for (int i = 0; i < kBoards; ++i) {
         const double rate = kRates[i % 4];
-        char id[16];
+        char id[24]; // "board" and any int: -O1's range analysis does not know i < kBoards
         std::snprintf(id, sizeof id, "board%02d", i);
         boards.push_back(std::make_unique<Board>(id, broker.url(),
             std::vector<std::string> { "--rate", std::to_string(rate), "--keepalive",
