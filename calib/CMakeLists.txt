@@ -12,6 +12,8 @@ add_library(acceld_calib STATIC
   calibrator.cpp
   pose_design.cpp
   reading.cpp
+  steady_reading.cpp
+  tilt_reference.cpp
   coefficients_file.cpp
   svg_report.cpp
   allan_deviation.cpp

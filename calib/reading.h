@@ -36,16 +36,20 @@ struct Tilt {
 };
 Tilt tilt_of(const Vec3& g);
 
-// One sample in g, device frame.
+// One sample in g: in the reference frame when a zero reference applies, else in the device frame.
 struct CalibratedReading {
     Vec3 g = Vec3::Zero();
-    Tilt tilt;
+    Tilt tilt; // of g: relative to the reference when one applies
+    Tilt frame_tilt; // in the device frame (after the mount matrix), whatever the reference
     bool calibrated = false; // false: the nominal scale 1/lsb_per_g, no bias
+    bool referenced = false; // a zero reference applies (calib/tilt_reference.h)
 };
 
-// Calibrates in the sensor frame (g = K (h - b), or h / lsb_per_g without coefficients), then rotates
-// into the device frame with `mount` (iio's mount matrix) and takes the tilt there.
+// Calibrates in the sensor frame (g = K (h - b), or h / lsb_per_g without coefficients), rotates into
+// the device frame with `mount` (iio's mount matrix), then into the reference frame with `reference`
+// (a zero reference's rotation; null: none), and takes the tilt there. In that order: the mount matrix
+// says which way the board sits, the reference measures what is left.
 CalibratedReading read_counts(const std::array<double, 3>& counts, const Coefficients* coefficients,
-    double lsb_per_g, const Eigen::Matrix3d& mount);
+    double lsb_per_g, const Eigen::Matrix3d& mount, const Eigen::Matrix3d* reference = nullptr);
 
 } // namespace acceld::calib

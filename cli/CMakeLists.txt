@@ -5,6 +5,7 @@
 # Never the daemon's library, never libsystemd.
 add_library(acceld_cli STATIC
   client_commands.cpp
+  level_command.cpp
   exit_codes.cpp
   fit_command.cpp
   noise_command.cpp

@@ -14,20 +14,25 @@
 #include <unistd.h>
 
 #include "calib/coefficients_file.h"
+#include "cli/client_session.h"
 #include "cli/exit_codes.h"
+#include "cli/level_command.h"
 #include "protocol/client_connection.h"
 #include "protocol/protocol.h"
 
 namespace acceld::cli {
-namespace {
 
 using json = nlohmann::json;
 using protocol::ClientConnection;
 using protocol::Request;
 
+namespace {
 // How long a reply may take: the daemon answers within its event loop's next pass, but a loaded board
 // (a fit running, swapping) may be seconds late.
 constexpr int kReplyTimeoutMs = 5000;
+} // namespace
+
+// The helpers other command files share (client_session.h).
 
 // A request with no fields but its command.
 json request_for(Request::Cmd cmd)
@@ -39,7 +44,7 @@ json request_for(Request::Cmd cmd)
 
 volatile std::sig_atomic_t g_interrupted = 0;
 
-void on_interrupt(int)
+static void on_interrupt(int)
 {
     g_interrupted = 1;
 }
@@ -59,11 +64,6 @@ std::string socket_of(const ClientOptions& o)
 {
     return o.socket.empty() ? protocol::default_socket_path() : o.socket;
 }
-
-struct Session {
-    std::optional<ClientConnection> conn;
-    int failure = 0;
-};
 
 Session open(const ClientOptions& o)
 {
@@ -130,6 +130,8 @@ double num(const json& j, const char* key)
     const auto it = j.find(key);
     return it != j.end() && it->is_number() ? it->get<double>() : NAN;
 }
+
+namespace {
 
 std::string sample_text(const json& s, bool compact)
 {
@@ -557,9 +559,14 @@ void add_client_commands(CLI::App& app, ClientOptions& o, int& exit_code)
         "--socket", o.socket, "acceld's socket (default $ACCELD_SOCKET or /run/acceld/acceld.sock)");
     app.add_flag("--json", o.json, "print the daemon's objects as newline-delimited JSON");
 
-    auto* read = app.add_subcommand("read", "print the latest calibrated sample");
-    read->add_flag("--json", o.json, "print the SAMPLE object");
-    read->callback([&] { exit_code = cmd_read(o); });
+    auto* read = app.add_subcommand("read", "print the latest calibrated sample, or a steady reading");
+    auto average = std::make_shared<double>(0);
+    read->add_option("--average", *average,
+            "a steady reading: the mean over SECONDS of samples with standard errors, and whether the "
+            "device stayed still")
+        ->check(CLI::Range(protocol::kMinAverageS, protocol::kMaxAverageS));
+    read->add_flag("--json", o.json, "print the SAMPLE (or STEADY) object");
+    read->callback([&o, &exit_code, average] { exit_code = *average > 0 ? cmd_steady_read(o, *average) : cmd_read(o); });
 
     auto* watch = app.add_subcommand("watch", "stream samples until Ctrl-C (or COUNT samples)");
     auto count = std::make_shared<long>(0);
@@ -600,6 +607,8 @@ void add_client_commands(CLI::App& app, ClientOptions& o, int& exit_code)
         (void)cal;
         exit_code = cmd_calibrate(o, *method, *free, *duration, *dry, *poses);
     });
+
+    add_level_commands(app, o, exit_code);
 
     auto* show = app.add_subcommand("calibration", "show, reset or export the calibration in force");
     auto action = std::make_shared<std::string>("show");

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdlib>
+#include <cstring>
+#include <ctime>
 #include <utility>
 
 #include <fcntl.h>
@@ -126,6 +128,44 @@ Status save_atomically(const std::string& path, std::string_view text)
 }
 
 } // namespace
+
+Status remove_file(const std::string& path, std::string* warning)
+{
+    if (::unlink(path.c_str()) != 0 && errno != ENOENT)
+        return Error::from_errno(errno, "removing " + path);
+    const std::string dir = directory_of(path);
+    Fd dfd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+    if ((dfd.get() < 0 || ::fsync(dfd.get()) != 0) && warning)
+        *warning = Error::from_errno(errno, "syncing " + dir).message();
+    return {};
+}
+
+Result<std::string> set_aside(const std::string& path)
+{
+    char stamp[32];
+    const std::time_t now = std::time(nullptr);
+    std::tm tm {};
+    gmtime_r(&now, &tm);
+    std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &tm);
+    // Never over an earlier one: two corrupt files in the same second get "-2", "-3"...
+    for (int n = 1; n < 1000; ++n) {
+        const std::string aside = path + ".corrupt-" + stamp + (n == 1 ? "" : "-" + std::to_string(n));
+        if (::renameat2(AT_FDCWD, path.c_str(), AT_FDCWD, aside.c_str(), RENAME_NOREPLACE) == 0)
+            return aside;
+        if (errno == EEXIST)
+            continue;
+        if (errno != EINVAL && errno != ENOSYS)
+            return Error(errno, std::strerror(errno));
+        // A file system without RENAME_NOREPLACE: link() refuses an existing name too.
+        if (::link(path.c_str(), aside.c_str()) == 0) {
+            ::unlink(path.c_str());
+            return aside;
+        }
+        if (errno != EEXIST)
+            return Error(errno, std::strerror(errno));
+    }
+    return Error(EEXIST, "no free name");
+}
 
 std::string save_temporary_prefix(const std::string& path)
 {

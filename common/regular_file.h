@@ -65,6 +65,14 @@ Status check_save_target(const std::string& path, SaveTarget target = SaveTarget
 // characters follow), a name no user gives a file.
 std::string save_temporary_prefix(const std::string& path);
 
+// Removes `path` (absent is fine) and syncs its directory, so that the removal survives a crash; a
+// directory that cannot be synced is a warning for the caller (the file is gone), said in `warning`.
+Status remove_file(const std::string& path, std::string* warning = nullptr);
+
+// Moves a damaged state file out of the way of the next save, kept for inspection: to
+// "<path>.corrupt-<UTC time>[-n]", never over an earlier one. The new name, or why it could not move.
+Result<std::string> set_aside(const std::string& path);
+
 // What a path names, in words for an error message: "a directory", "a FIFO", "a character device"...
 std::string describe_file_type(unsigned mode);
 

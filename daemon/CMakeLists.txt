@@ -10,12 +10,16 @@ set(daemon_sources
     config.cpp
     fanout.cpp
     health_watch.cpp
+    level_controller.cpp
+    level_session.cpp
+    level_store.cpp
     listener.cpp
     log.cpp
     sensor_runtime.cpp
     sensor_source.cpp
     server.cpp
-    service_status.cpp)
+    service_status.cpp
+    steady_reads.cpp)
 add_library(acceld_daemon STATIC ${daemon_sources})
 target_compile_definitions(acceld_daemon PUBLIC ACCELD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(acceld_daemon PUBLIC acceld_common acceld_protocol acceld_driver acceld_sim acceld_calib

@@ -101,34 +101,9 @@ std::string CalibrationStore::load(const calib::SensorIdentity& sensor)
 
 bool CalibrationStore::set_aside(std::string& aside) const
 {
-    char stamp[32];
-    const std::time_t now = std::time(nullptr);
-    std::tm tm {};
-    gmtime_r(&now, &tm);
-    std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &tm);
-    // Never over an earlier one: two corrupt files in the same second get "-2", "-3"...
-    for (int n = 1; n < 1000; ++n) {
-        aside = path_ + ".corrupt-" + stamp + (n == 1 ? "" : "-" + std::to_string(n));
-        if (::renameat2(AT_FDCWD, path_.c_str(), AT_FDCWD, aside.c_str(), RENAME_NOREPLACE) == 0)
-            return true;
-        if (errno == EEXIST)
-            continue;
-        if (errno != EINVAL && errno != ENOSYS) {
-            aside = std::strerror(errno);
-            return false;
-        }
-        // A file system without RENAME_NOREPLACE: link() refuses an existing name too.
-        if (::link(path_.c_str(), aside.c_str()) == 0) {
-            ::unlink(path_.c_str());
-            return true;
-        }
-        if (errno != EEXIST) {
-            aside = std::strerror(errno);
-            return false;
-        }
-    }
-    aside = "no free name";
-    return false;
+    auto moved = acceld::set_aside(path_);
+    aside = moved ? *moved : moved.error().message();
+    return moved.ok();
 }
 
 bool CalibrationStore::recheck(const calib::SensorIdentity& sensor)
@@ -157,25 +132,13 @@ Status CalibrationStore::save_and_apply(const calib::CoefficientsFile& file)
 Status CalibrationStore::reset()
 {
     // The file first: were memory changed and the file kept, the next start would bring it back.
-    if (::unlink(path_.c_str()) != 0 && errno != ENOENT)
-        return Error::from_errno(errno, "removing " + path_ + " (the calibration in force is unchanged)");
-    if (auto s = sync_directory(); !s)
-        log::warning(s.error().message());
+    std::string warning;
+    if (auto s = remove_file(path_, &warning); !s)
+        return Error(s.error().code(), s.error().message() + " (the calibration in force is unchanged)");
+    if (!warning.empty())
+        log::warning(warning);
     active_.reset();
     load_report_ = "calibration reset: running uncalibrated";
-    return {};
-}
-
-Status CalibrationStore::sync_directory() const
-{
-    const int fd = ::open(state_dir_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (fd < 0)
-        return Error::from_errno(errno, "opening " + state_dir_);
-    const int rc = ::fsync(fd);
-    const int err = errno;
-    ::close(fd);
-    if (rc != 0)
-        return Error::from_errno(err, "syncing " + state_dir_);
     return {};
 }
 

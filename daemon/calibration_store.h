@@ -45,7 +45,6 @@ public:
 
 private:
     bool set_aside(std::string& aside) const; // false: `aside` says why
-    Status sync_directory() const;
 
     std::string state_dir_;
     std::string path_;

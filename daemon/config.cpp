@@ -279,7 +279,7 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
 
     Config cfg;
     static const std::set<std::string> kTables
-        = { "sensor", "interrupt", "socket", "daemon", "calibration", "simulation" };
+        = { "sensor", "interrupt", "socket", "daemon", "calibration", "simulation", "level" };
     for (const auto& [k, v] : root) {
         if (!kTables.count(std::string(k.str())))
             return Error(EINVAL, at(origin, k.source()) + ": " + cut(k.str()) + ": unknown key");
@@ -468,9 +468,30 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
         if (!(s = t.read("move_s", c.move_s,
                   [](double v) { return v > 0 && v <= 30 ? "" : "must be between 0 and 30 s"; })))
             return s.error();
+        const auto small_angle = [](double v) { return v >= -45 && v <= 45 ? "" : "must be between -45 and 45 degrees"; };
+        if (!(s = t.read("mount_pitch_deg", c.mount_pitch_deg, small_angle))
+            || !(s = t.read("mount_roll_deg", c.mount_roll_deg, small_angle))
+            || !(s = t.read("surface_pitch_deg", c.surface_pitch_deg, small_angle))
+            || !(s = t.read("surface_roll_deg", c.surface_roll_deg, small_angle)))
+            return s.error();
+        if (!(s = t.read("yaw_deg", c.yaw_deg,
+                  [](double v) { return v >= -360 && v <= 360 ? "" : "must be between -360 and 360 degrees"; })))
+            return s.error();
         if (!(s = t.finish()))
             return s.error();
         c.seed = static_cast<uint64_t>(seed);
+    }
+    {
+        TableReader t = reader("level");
+        auto& c = cfg.level;
+        if (!(s = t.read("capture_s", c.capture_s,
+                  [](double v) { return v >= 0.5 && v <= 600 ? "" : "must be between 0.5 and 600 s"; })))
+            return s.error();
+        if (!(s = t.read("max_surface_tilt_deg", c.max_surface_tilt_deg,
+                  [](double v) { return v > 0 && v <= 45 ? "" : "must be between 0 and 45 degrees"; })))
+            return s.error();
+        if (!(s = t.finish()))
+            return s.error();
     }
     return cfg;
 }

@@ -72,6 +72,21 @@ struct CalibrationConfig {
 struct SimulationConfig {
     uint64_t seed = 1;
     double move_s = 1.0; // how long the simulated device takes to turn to a requested pose
+    // The "level" scenario's placement (sim::Placement): the board's mounting offset, the surface's
+    // tilt and the device's turn on it, degrees.
+    double mount_pitch_deg = 0;
+    double mount_roll_deg = 0;
+    double surface_pitch_deg = 0;
+    double surface_roll_deg = 0;
+    double yaw_deg = 0;
+};
+
+// The zero reference (docs/LEVEL.md).
+struct LevelConfig {
+    double capture_s = 10; // still time captured in each placement
+    // The reversal refuses two placements further apart than twice this: not a half turn on the same
+    // spot of one surface.
+    double max_surface_tilt_deg = 5;
 };
 
 struct Config {
@@ -80,6 +95,7 @@ struct Config {
     SocketConfig socket;
     CalibrationConfig calibration;
     SimulationConfig simulation;
+    LevelConfig level;
     std::string state_dir = "/var/lib/acceld";
     LogLevel log_level = LogLevel::kInfo;
 };

@@ -30,10 +30,11 @@ int64_t monotonic_ns()
 } // namespace
 
 Fanout::Fanout(const Config& config, SensorRuntime& sensor, const CalibrationStore& store,
-    const HealthWatch& health, ClientTable& clients, SampleObserver& observer)
+    const LevelStore& level, const HealthWatch& health, ClientTable& clients, SampleObserver& observer)
     : config_(config)
     , sensor_(sensor)
     , store_(store)
+    , level_(level)
     , health_(health)
     , clients_(clients)
     , observer_(observer)
@@ -109,8 +110,8 @@ protocol::Reading Fanout::reading(const driver::Sample& s, bool calibrated, int6
     r.averaged = s.averaged;
     r.flags = s.flags;
     const calib::CoefficientsFile* cal = calibrated ? store_.active() : nullptr;
-    const calib::CalibratedReading g
-        = calib::read_counts(s.counts, cal ? &cal->coefficients : nullptr, lsb_per_g_, config_.sensor.mount);
+    const calib::CalibratedReading g = calib::read_counts(s.counts, cal ? &cal->coefficients : nullptr,
+        lsb_per_g_, config_.sensor.mount, calibrated ? level_.rotation() : nullptr);
     r.g = g.g;
     r.calibrated = g.calibrated;
     if (g.calibrated)
@@ -118,6 +119,10 @@ protocol::Reading Fanout::reading(const driver::Sample& s, bool calibrated, int6
     r.pitch_deg = g.tilt.pitch_deg;
     r.roll_deg = g.tilt.roll_deg;
     r.inclination_deg = g.tilt.inclination_deg;
+    r.reference = g.referenced;
+    r.frame_pitch_deg = g.frame_tilt.pitch_deg;
+    r.frame_roll_deg = g.frame_tilt.roll_deg;
+    r.frame_inclination_deg = g.frame_tilt.inclination_deg;
     return r;
 }
 

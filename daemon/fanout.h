@@ -15,6 +15,7 @@
 #include "daemon/client_table.h"
 #include "daemon/config.h"
 #include "daemon/health_watch.h"
+#include "daemon/level_store.h"
 #include "daemon/sensor_runtime.h"
 #include "driver/sample.h"
 #include "protocol/protocol.h"
@@ -31,7 +32,7 @@ public:
 class Fanout {
 public:
     // Every reference outlives the fan-out.
-    Fanout(const Config& config, SensorRuntime& sensor, const CalibrationStore& store,
+    Fanout(const Config& config, SensorRuntime& sensor, const CalibrationStore& store, const LevelStore& level,
         const HealthWatch& health, ClientTable& clients, SampleObserver& observer);
 
     // Starts after what the ring holds now.
@@ -48,7 +49,10 @@ public:
     // native watchers.
     void publish();
 
-    // A sample as the wire gives it: calibrated (when asked and a calibration is in force), tilt, health.
+    // A sample as the wire gives it: `calibrated`, the calibration in force (if any) and the zero
+    // reference (if any) applied, with the tilt relative to that reference and the device frame's;
+    // else (a raw watch) the nominal scale in the device frame. Health. The one place the daemon's
+    // per-sample angles are computed.
     protocol::Reading reading(const driver::Sample& s, bool calibrated, int64_t unix_offset_ns) const;
     const std::optional<driver::Sample>& last_sample() const { return last_sample_; }
 
@@ -69,6 +73,7 @@ private:
     const Config& config_;
     SensorRuntime& sensor_;
     const CalibrationStore& store_;
+    const LevelStore& level_;
     const HealthWatch& health_;
     ClientTable& clients_;
     SampleObserver& observer_;

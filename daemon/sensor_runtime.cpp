@@ -18,6 +18,9 @@
 
 namespace acceld::daemon {
 
+// Hands turning a device shake it by a few hundredths of a g.
+constexpr double kTurnTremorG = 0.05;
+
 struct SensorRuntime::Impl {
     Config config;
     MonotonicClock clock;
@@ -29,6 +32,7 @@ struct SensorRuntime::Impl {
     uint64_t seen = 0; // ring position after the last service()
     std::string scheduling = "normal"; // the event loop's, once use_realtime_priority() chose
     std::atomic<bool> replay_started { false };
+    sim::Placement placement; // --simulate: where the simulated device stands
 };
 
 SensorRuntime::SensorRuntime(std::unique_ptr<Impl> impl)
@@ -44,6 +48,9 @@ Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& confi
         return Error(EINVAL, "sensor: no bus");
     auto impl = std::make_unique<Impl>();
     impl->config = config;
+    const SimulationConfig& simc = config.simulation;
+    impl->placement = { simc.mount_pitch_deg, simc.mount_roll_deg, simc.surface_pitch_deg, simc.surface_roll_deg,
+        simc.yaw_deg };
     impl->ring = std::make_unique<RingBuffer<driver::Sample>>(config.sensor.ring_capacity);
 
     driver::SamplerConfig sc;
@@ -199,6 +206,18 @@ void SensorRuntime::move_to(const Eigen::Vector3d& direction, double transition_
 {
     if (simulated())
         impl_->source.simulated->move_to(direction, transition_s);
+}
+
+bool SensorRuntime::turn_simulated(double yaw_deg, double transition_s)
+{
+    if (!simulated())
+        return false;
+    sim::Placement to = impl_->placement;
+    to.yaw_deg += yaw_deg;
+    impl_->source.simulated->set_motion(std::make_shared<sim::PlacementMove>(
+        impl_->placement, to, transition_s, kTurnTremorG, impl_->config.simulation.seed));
+    impl_->placement = to;
+    return true;
 }
 
 bool SensorRuntime::replaying() const

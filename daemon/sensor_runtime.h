@@ -73,6 +73,9 @@ public:
     // The simulated device (--simulate, --replay): turn it to a pose, start the replay.
     bool simulated() const;
     void move_to(const Eigen::Vector3d& direction, double transition_s);
+    // --simulate: turns the device standing on the simulated surface ([simulation] places it) about
+    // the surface's normal by yaw_deg over transition_s, as hands do (with tremor); false elsewhere.
+    bool turn_simulated(double yaw_deg, double transition_s);
     bool replaying() const;
     // --simulate only: injects a fault into the simulated device (see Request::fault); "clear" ends
     // every held fault. "drift" moves the offset of `axis` (0..2) by offset_g, at once.

@@ -94,7 +94,9 @@ Result<SensorSource> real_sensor(const Config& config)
 
 Result<SensorSource> simulated_sensor(const Config& config, const std::string& scenario_name)
 {
-    auto scenario = sim::make_scenario(scenario_name, config.simulation.seed);
+    const SimulationConfig& c = config.simulation;
+    auto scenario = sim::make_scenario(scenario_name, c.seed,
+        { c.mount_pitch_deg, c.mount_roll_deg, c.surface_pitch_deg, c.surface_roll_deg, c.yaw_deg });
     if (!scenario)
         return scenario.error().with_context("--simulate");
     sim::SimConfig simc;

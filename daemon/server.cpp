@@ -21,8 +21,11 @@
 #include "daemon/client_table.h"
 #include "daemon/fanout.h"
 #include "daemon/health_watch.h"
+#include "daemon/level_controller.h"
+#include "daemon/level_store.h"
 #include "daemon/log.h"
 #include "daemon/service_status.h"
+#include "daemon/steady_reads.h"
 #include "protocol/protocol.h"
 #include "protocol/replies.h"
 
@@ -79,7 +82,11 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
     // Watches |g| - 1 in the still periods of normal use under the calibration in force.
     HealthWatch health;
     ClientTable clients;
+    // The zero reference: its file (state_dir/level.json) and its sessions.
+    LevelStore level;
+    LevelController leveling;
     Fanout fanout;
+    SteadyReads steady; // read with average_s
     ServiceStatus status;
 
     Impl(const Config& c, SensorRuntime& s, CalibrationStore& st)
@@ -89,7 +96,10 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
         , calibration(c, s, st, *this)
         , health(c)
         , clients(c.socket, epoll, *this)
-        , fanout(c, s, st, health, clients, *this)
+        , level(c.state_dir, c.sensor.mount, calib::ReferenceOptions { c.level.max_surface_tilt_deg })
+        , leveling(c, s, st, level, *this)
+        , fanout(c, s, st, level, health, clients, *this)
+        , steady(c, fanout, level, *this)
         , status(c, s, st, health, calibration, clients, fanout, requests)
     {
     }
@@ -128,6 +138,8 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
         }
         status.start(monotonic_ns());
         fanout.start();
+        const std::string report = level.load(sensor.identity(), store.active());
+        level.reference() ? log::info(report) : log::notice(report);
         return {};
     }
 
@@ -204,6 +216,8 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
                     continue;
                 }
                 log::notice("SIGHUP: " + store.load(sensor.identity()));
+                if (!leveling.running())
+                    log::notice("SIGHUP: " + level.load(sensor.identity(), store.active()));
             } else {
                 stopping = true;
             }
@@ -215,10 +229,14 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
         // The sensor's DEVID is known once probed: a calibration from another part is withdrawn.
         if (!store.recheck(sensor.identity()))
             log::warning(store.load_report());
+        follow_reference();
+        steady.on_tick(monotonic_ns());
         clients.close_idle(monotonic_ns());
         if (calibration.capturing()
             && (sensor.absent() || (fanout.last_sample() && !status.samples_flowing())))
             calibration.sensor_lost(sensor.absent() ? "the sensor is " + sensor.state() : "no samples");
+        if (leveling.running() && (sensor.absent() || (fanout.last_sample() && !status.samples_flowing())))
+            leveling.sensor_lost(sensor.absent() ? "the sensor is " + sensor.state() : "no samples");
         status.update_line(false);
         status.pay_owed_watchdog();
     }
@@ -231,13 +249,30 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
     {
         fanout.stop_watch(c);
         calibration.client_gone(c.id);
+        leveling.client_gone(c.id);
+        steady.client_gone(c.id);
     }
 
-    bool keeps_open(const Client& c) const override { return c.watching || calibration.owned_by(c.id); }
+    bool keeps_open(const Client& c) const override
+    {
+        return c.watching || calibration.owned_by(c.id) || leveling.owned_by(c.id) || steady.pending(c.id);
+    }
+
+    // The zero reference follows the calibration in force: recomputed from its raw captures when the
+    // calibration changes (a session, a reset, SIGHUP) or withdrawn when the sensor is not its own.
+    void follow_reference(bool recheck_sensor = true)
+    {
+        auto changed = recheck_sensor ? level.follow(sensor.identity(), store.active()) : level.follow(store.active());
+        if (changed)
+            log::notice(*changed);
+    }
 
     void on_sample(const driver::Sample& s) override
     {
+        follow_reference(false);
         calibration.on_sample(s);
+        leveling.on_sample(s);
+        steady.on_sample(s);
         if (health.on_sample(s, store.active()))
             status.update_line(false);
     }
@@ -254,7 +289,11 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
             clients.flush(*c);
     }
 
-    void calibration_changed() override { status.update_line(true); }
+    void calibration_changed() override
+    {
+        follow_reference();
+        status.update_line(true);
+    }
 
     // ----- requests ---------------------------------------------------------------------------
 
@@ -276,14 +315,15 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
         const Request& r = std::get<Request>(parsed);
         switch (r.cmd) {
         case Request::Cmd::kRead:
-            return do_read(c);
+            return r.average_s > 0 ? start_steady_read(c, r.average_s) : do_read(c);
         case Request::Cmd::kWatch:
             return clients.send_control(c, fanout.start_watch(c, r));
         case Request::Cmd::kUnwatch:
             fanout.stop_watch(c);
             return clients.send_control(c, to_line(protocol::unwatch_object()));
         case Request::Cmd::kStatus:
-            return clients.send_control(c, to_line(status.status_json()));
+            return clients.send_control(
+                c, to_line(status.status_json(level.to_json(std::nullopt, leveling.report()))));
         case Request::Cmd::kVersion:
             return clients.send_control(c, to_line(version_object()));
         case Request::Cmd::kCalibration:
@@ -298,12 +338,42 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
                 return clients.send_control(c, error_line(ErrorCode::kFailed, s.error().message()));
             }
             log::notice("calibration reset by client " + std::to_string(c.id));
+            follow_reference();
             status.update_line(true);
-            return clients.send_control(c, to_line(store.to_json()));
+            return clients.send_control(
+                c, to_line(protocol::with_level_report(store.to_json(), level.record() ? level.report() : "")));
         case Request::Cmd::kCalibrate:
             if (!c.admin)
                 return deny(c, "calibrate");
+            if (leveling.running())
+                return clients.send_control(c, error_line(ErrorCode::kBusy, "a level session is running"));
             return start_calibration(c, r);
+        case Request::Cmd::kLevel:
+            return clients.send_control(c, to_line(level.to_json()));
+        case Request::Cmd::kLevelZero:
+            if (!c.admin)
+                return deny(c, "level_zero");
+            if (calibration.running())
+                return clients.send_control(c, error_line(ErrorCode::kBusy, "a calibration is running"));
+            return leveling.start(c.id, r, samples_ready());
+        case Request::Cmd::kLevelCancel:
+            if (!c.admin)
+                return deny(c, "level_cancel");
+            if (!leveling.cancel(c.id))
+                return clients.send_control(c, error_line(ErrorCode::kUnavailable, "no level session running"));
+            return;
+        case Request::Cmd::kLevelClear:
+            if (!c.admin)
+                return deny(c, "level_clear");
+            if (leveling.running())
+                return clients.send_control(c, error_line(ErrorCode::kBusy, "a level session is running"));
+            if (auto s = level.clear(); !s) {
+                log::error(s.error().message());
+                return clients.send_control(c, error_line(ErrorCode::kFailed, s.error().message()));
+            }
+            log::notice("zero reference cleared by client " + std::to_string(c.id));
+            status.update_line(true);
+            return clients.send_control(c, to_line(level.to_json()));
         case Request::Cmd::kCalibrateCancel:
             if (!c.admin)
                 return deny(c, "calibrate_cancel");
@@ -344,14 +414,30 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
         clients.send_control(c, line);
     }
 
-    void start_calibration(Client& c, const Request& r)
+    // Samples flow, or the sampler is still starting (a session asked for right after start).
+    bool samples_ready() const
     {
-        // Samples flow, or the sampler is still starting (a calibration asked for right after start).
         const auto& last = fanout.last_sample();
         const int64_t now = monotonic_ns();
         const bool fresh = last && now - last->mono_ns <= 2 * kNsPerSecond;
         const bool starting = !last && !sensor.absent() && now - status.start_ns() < 10 * kNsPerSecond;
-        const auto outcome = calibration.start(c.id, r, fresh || starting, last ? last->mono_ns : now);
+        return fresh || starting;
+    }
+
+    void start_steady_read(Client& c, double average_s)
+    {
+        if (!samples_ready())
+            return clients.send_control(
+                c, error_line(ErrorCode::kUnavailable, "no samples: the sensor is " + sensor.state()));
+        if (const std::string refused = steady.start(c.id, average_s, monotonic_ns()); !refused.empty())
+            clients.send_control(c, refused);
+    }
+
+    void start_calibration(Client& c, const Request& r)
+    {
+        const auto& last = fanout.last_sample();
+        const int64_t now = monotonic_ns();
+        const auto outcome = calibration.start(c.id, r, samples_ready(), last ? last->mono_ns : now);
         if (outcome == CalibrationController::StartOutcome::kBadRequest)
             ++requests.bad_requests;
     }

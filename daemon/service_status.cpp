@@ -35,9 +35,10 @@ ServiceStatus::ServiceStatus(const Config& config, const SensorRuntime& sensor, 
 {
 }
 
-nlohmann::json ServiceStatus::status_json() const
+nlohmann::json ServiceStatus::status_json(nlohmann::json level) const
 {
     protocol::StatusReport r;
+    r.level = std::move(level);
     clients_.for_each([&](const Client& c) {
         r.clients_watching += c.watching ? 1 : 0;
         r.clients_native += c.watching && c.native ? 1 : 0;

@@ -36,7 +36,8 @@ public:
     void start(int64_t now_ns) { start_mono_ns_ = now_ns; }
     int64_t start_ns() const { return start_mono_ns_; }
 
-    nlohmann::json status_json() const;
+    // `level`: the zero reference's LEVEL object (the loop's level room owns it).
+    nlohmann::json status_json(nlohmann::json level = nullptr) const;
 
     // Sends STATUS= to systemd when the line changed (or always, when forced).
     void update_line(bool force);

@@ -27,6 +27,10 @@ constexpr std::pair<const char*, Request::Cmd> kCommands[] = {
     { "calibrate", Request::Cmd::kCalibrate },
     { "calibrate_cancel", Request::Cmd::kCalibrateCancel },
     { "simulate_fault", Request::Cmd::kSimulateFault },
+    { "level", Request::Cmd::kLevel },
+    { "level_zero", Request::Cmd::kLevelZero },
+    { "level_clear", Request::Cmd::kLevelClear },
+    { "level_cancel", Request::Cmd::kLevelCancel },
 };
 
 RequestError bad(std::string message)
@@ -42,7 +46,13 @@ const std::set<std::string>& fields_of(Request::Cmd cmd)
     static const std::set<std::string> kCalibrate
         = { "cmd", "method", "free", "duration", "dry_run", "poses" };
     static const std::set<std::string> kSimulateFault = { "cmd", "fault", "count", "axis", "offset_g" };
+    static const std::set<std::string> kRead = { "cmd", "average_s" };
+    static const std::set<std::string> kLevelZero = { "cmd", "method" };
     switch (cmd) {
+    case Request::Cmd::kRead:
+        return kRead;
+    case Request::Cmd::kLevelZero:
+        return kLevelZero;
     case Request::Cmd::kWatch:
         return kWatch;
     case Request::Cmd::kCalibrate:
@@ -177,6 +187,19 @@ std::variant<Request, RequestError> parse_request(std::string_view line)
         out = it->get<bool>();
         return std::nullopt;
     };
+    if (r.cmd == Request::Cmd::kRead) {
+        if (auto e = number("average_s", r.average_s, kMinAverageS, kMaxAverageS))
+            return *e;
+    }
+    if (r.cmd == Request::Cmd::kLevelZero) {
+        r.method = "relative";
+        if (const auto it = j.find("method"); it != j.end()) {
+            if (!it->is_string()
+                || (*it != "relative" && *it != "level_surface" && *it != "reversal"))
+                return bad("\"method\" must be \"relative\", \"level_surface\" or \"reversal\"");
+            r.method = it->get<std::string>();
+        }
+    }
     if (r.cmd == Request::Cmd::kWatch) {
         if (auto e = number("rate_hz", r.rate_hz, 0.0, 3200.0))
             return *e;
@@ -264,6 +287,13 @@ nlohmann::json request_object(const Request& r)
 {
     json j = { { "cmd", cmd_name(r.cmd) } };
     switch (r.cmd) {
+    case Request::Cmd::kRead:
+        if (r.average_s > 0)
+            j["average_s"] = r.average_s;
+        break;
+    case Request::Cmd::kLevelZero:
+        j["method"] = r.method.empty() ? "relative" : r.method;
+        break;
     case Request::Cmd::kWatch:
         if (r.native) {
             j["native"] = true;
@@ -344,6 +374,16 @@ void append_sample_open(std::string& out, const Reading& r, double gravity)
     append_number(out, 3, r.roll_deg);
     out += ",\"inclination\":";
     append_number(out, 3, r.inclination_deg);
+    out += ",\"reference\":";
+    out += r.reference ? "true" : "false";
+    if (r.reference) {
+        out += ",\"frame_pitch\":";
+        append_number(out, 3, r.frame_pitch_deg);
+        out += ",\"frame_roll\":";
+        append_number(out, 3, r.frame_roll_deg);
+        out += ",\"frame_inclination\":";
+        append_number(out, 3, r.frame_inclination_deg);
+    }
     out += ",\"calibrated\":";
     out += r.calibrated ? "true" : "false";
     if (!r.health.empty()) {

@@ -45,15 +45,22 @@ struct Request {
         kCalibrationReset,
         kCalibrate,
         kCalibrateCancel,
-        kSimulateFault
+        kSimulateFault,
+        kLevel, // the zero reference in force
+        kLevelZero, // make one (a session: PROGRESS, then LEVEL)
+        kLevelClear,
+        kLevelCancel,
     };
     Cmd cmd = Cmd::kRead;
+    // read: a steady reading over this many seconds (STEADY); 0: the latest sample (SAMPLE)
+    double average_s = 0;
     // watch
     double rate_hz = 0; // 0: every sample
     bool raw = false; // uncalibrated g
     bool native = false; // RAW lines: every device sample at the native rate, unaveraged
-    // calibrate
-    std::string method; // empty: the configured default
+    // calibrate: the fit's method, empty: the configured default; level_zero: "relative" (the
+    // default), "level_surface" or "reversal"
+    std::string method;
     bool free = false;
     double duration_s = 0; // free mode; 0: the configured default
     bool dry_run = false;
@@ -78,6 +85,10 @@ std::string_view cmd_name(Request::Cmd cmd);
 // parse_request(request_object(r).dump()) gives r back.
 nlohmann::json request_object(const Request& r);
 
+// A steady read's bounds (seconds).
+inline constexpr double kMinAverageS = 0.1;
+inline constexpr double kMaxAverageS = 3600;
+
 // One reading ready to publish.
 struct Reading {
     uint64_t seq = 0;
@@ -88,6 +99,12 @@ struct Reading {
     double pitch_deg = 0;
     double roll_deg = 0;
     double inclination_deg = 0;
+    // A zero reference applies: pitch, roll, inclination (and g) are relative to it, and the device
+    // frame's own angles follow.
+    bool reference = false;
+    double frame_pitch_deg = 0;
+    double frame_roll_deg = 0;
+    double frame_inclination_deg = 0;
     bool calibrated = false;
     std::string_view health; // the calibration's health verdict, on calibrated samples; empty: none
     uint16_t averaged = 0;

@@ -149,10 +149,84 @@ json calibration_object(const CalibrationReply& c)
     return j;
 }
 
+namespace {
+
+json angles_fields(const calib::TiltAngles& a)
+{
+    return { { "pitch", a.pitch_deg }, { "roll", a.roll_deg }, { "pitch_se", a.pitch_se_deg },
+        { "roll_se", a.roll_se_deg } };
+}
+
+} // namespace
+
+json level_object(const LevelReply& l)
+{
+    json j = { { "class", "LEVEL" }, { "reference", l.applied }, { "path", l.path }, { "report", l.report } };
+    if (l.saved)
+        j["saved"] = *l.saved;
+    if (l.session) {
+        j["session"] = { { "running", l.session->running } };
+        if (l.session->running) {
+            j["session"]["method"] = l.session->method;
+            j["session"]["placements_captured"] = l.session->placements_captured;
+        }
+    }
+    if (!l.method.empty()) {
+        j["method"] = l.method;
+        j["created"] = l.created;
+        j["made_under"] = l.made_under;
+    }
+    if (const calib::TiltReference* r = l.reference) {
+        j["offset"] = angles_fields(r->offset);
+        if (r->surface) {
+            j["surface"] = angles_fields(*r->surface);
+            j["placements_apart"] = r->placements_apart_deg;
+        }
+        const auto& m = r->rotation;
+        j["rotation"] = { { m(0, 0), m(0, 1), m(0, 2) }, { m(1, 0), m(1, 1), m(1, 2) }, { m(2, 0), m(2, 1), m(2, 2) } };
+        json captures = json::array();
+        for (const auto& c : r->captures)
+            captures.push_back({ { "mean_counts", { c.mean_counts.x(), c.mean_counts.y(), c.mean_counts.z() } },
+                { "se_counts", { c.se_counts.x(), c.se_counts.y(), c.se_counts.z() } }, { "samples", c.samples },
+                { "duration_s", c.duration_s } });
+        j["captures"] = captures;
+    }
+    return j;
+}
+
+json steady_object(const SteadyReply& s)
+{
+    const calib::SteadyTilt& t = s.tilt;
+    json j = { { "class", "STEADY" }, { "average_s", s.average_s }, { "duration_s", t.span_s },
+        { "samples", t.samples }, { "effective_samples", t.effective_samples }, { "mono", s.mono_s },
+        { "end_mono", s.end_mono_s }, { "pitch", t.tilt.pitch_deg }, { "roll", t.tilt.roll_deg },
+        { "inclination", t.tilt.inclination_deg }, { "pitch_se", t.pitch_se_deg }, { "roll_se", t.roll_se_deg },
+        { "inclination_se", t.inclination_se_deg }, { "g", { t.mean_g.x(), t.mean_g.y(), t.mean_g.z() } },
+        { "calibrated", s.calibrated }, { "reference", s.reference }, { "still", t.verdict.still } };
+    if (!t.verdict.still)
+        j["message"] = t.verdict.why;
+    if (s.frame) {
+        j["frame_pitch"] = s.frame->pitch_deg;
+        j["frame_roll"] = s.frame->roll_deg;
+        j["frame_inclination"] = s.frame->inclination_deg;
+    }
+    return j;
+}
+
+json with_level_report(json calibration, const std::string& level_report)
+{
+    if (!level_report.empty())
+        calibration["level"] = level_report;
+    return calibration;
+}
+
 json status_object(const StatusReport& s)
 {
     json calibration = s.calibration;
     calibration.erase("class");
+    json level = s.level;
+    if (level.is_object())
+        level.erase("class");
     json session = { { "running", s.session.running } };
     if (s.session.running) {
         session["state"] = s.session.state;
@@ -188,6 +262,7 @@ json status_object(const StatusReport& s)
                 { "dropped_messages", s.dropped_messages }, { "requests", s.requests },
                 { "bad_requests", s.bad_requests } } },
         { "calibration", calibration },
+        { "level", level },
         { "session", session },
         { "config",
             { { "bus", s.bus }, { "address", s.sensor.value("address", "") }, { "range_g", s.range_g },

@@ -14,6 +14,8 @@
 #include "calib/calibration_health.h"
 #include "calib/calibrator.h"
 #include "calib/coefficients_file.h"
+#include "calib/steady_reading.h"
+#include "calib/tilt_reference.h"
 
 namespace acceld::protocol {
 
@@ -68,6 +70,43 @@ struct CalibrationReply {
     const calib::CalibrationResult* fit = nullptr; // set after a session
 };
 nlohmann::json calibration_object(const CalibrationReply& c);
+// The CALIBRATION object with what the change did to the zero reference, in words ("level"), when
+// there is one to tell of.
+nlohmann::json with_level_report(nlohmann::json calibration, const std::string& level_report);
+
+// LEVEL: the zero reference in force (answer to level, level_clear, the end of a level session, and
+// part of STATUS): how it was made, its offset (and surface tilt) with standard errors, its rotation and
+// the raw captures it is computed from.
+struct LevelSessionReport {
+    bool running = false;
+    std::string method;
+    size_t placements_captured = 0;
+};
+struct LevelReply {
+    bool applied = false; // a reference applies to the angles now
+    std::string path; // state_dir/level.json
+    std::string report; // the store's account, in words
+    std::string method; // "relative", "level_surface", "reversal"; empty: none recorded
+    std::string created;
+    std::string made_under; // the calibration in force when it was captured, in words
+    const calib::TiltReference* reference = nullptr; // as it applies now; null: none
+    std::optional<bool> saved; // set at the end of a session
+    std::optional<LevelSessionReport> session; // set in STATUS
+};
+nlohmann::json level_object(const LevelReply& l);
+
+// STEADY: a steady reading (read with average_s): the window's mean angles with standard errors and
+// the still verdict.
+struct SteadyReply {
+    double average_s = 0; // asked for
+    calib::SteadyTilt tilt;
+    bool calibrated = false;
+    bool reference = false; // the angles are relative to the zero reference
+    std::optional<calib::Tilt> frame; // with a reference: the device frame's angles of the same mean
+    double mono_s = 0; // the window's first and last sample
+    double end_mono_s = 0;
+};
+nlohmann::json steady_object(const SteadyReply& s);
 
 // STATUS: the daemon's whole state. The sensor's own part is built by the sensor runtime from the
 // driver's status (its fields are the driver's counters, one to one).
@@ -90,6 +129,7 @@ struct StatusReport {
     int rate_hz = 0;
     nlohmann::json sensor;
     nlohmann::json calibration; // calibration_object() of the calibration in force
+    nlohmann::json level; // level_object() of the zero reference
     SessionReport session;
     size_t clients_connected = 0;
     int clients_watching = 0;

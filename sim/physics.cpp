@@ -284,6 +284,59 @@ bool Tumble::is_static(int64_t) const
     return rate_rad_s_.norm() < 1e-12;
 }
 
+// --- Placement ----------------------------------------------------------------------------------
+
+Eigen::Vector3d placement_force(const Placement& p)
+{
+    // The vertical in the base's frame: the surface's tilt, turned by -yaw as the base turns by +yaw.
+    const Eigen::Vector3d base_up = Eigen::AngleAxisd(-p.yaw_deg * kDegToRad, Eigen::Vector3d::UnitZ())
+        * pose_attitude(p.surface_pitch_deg, p.surface_roll_deg);
+    // The board: tilted from the base by the rotation about a horizontal axis that takes the base's
+    // normal to what the board reads on a level surface.
+    const Eigen::Vector3d mount_up = pose_attitude(p.mount_pitch_deg, p.mount_roll_deg);
+    const Eigen::Vector3d axis = Eigen::Vector3d::UnitZ().cross(mount_up);
+    const Eigen::Matrix3d base_to_board = axis.norm() < 1e-15
+        ? Eigen::Matrix3d::Identity()
+        : Eigen::AngleAxisd(std::atan2(axis.norm(), mount_up.z()), axis.normalized()).toRotationMatrix();
+    return base_to_board * base_up;
+}
+
+Eigen::Vector2d placement_base_tilt(const Placement& p)
+{
+    Placement square = p;
+    square.mount_pitch_deg = 0;
+    square.mount_roll_deg = 0;
+    const calib::Tilt t = calib::tilt_of(placement_force(square));
+    return { t.pitch_deg, t.roll_deg };
+}
+
+PlacementMove::PlacementMove(Placement from, Placement to, double move_s, double tremor_g, uint64_t seed)
+    : from_(from)
+    , to_(to)
+    , move_s_(std::max(0.0, move_s))
+    , tremor_({ Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitZ() },
+          PoseSequence::Options { 0.0, std::max(move_s_, 1e-9), false, tremor_g, seed })
+{
+}
+
+Eigen::Vector3d PlacementMove::specific_force_g(int64_t t_ns) const
+{
+    const double t = seconds_of(t_ns);
+    if (move_s_ <= 0.0 || t >= move_s_)
+        return placement_force(to_);
+    const double u = smooth_step(t / move_s_);
+    const auto mix = [u](double a, double b) { return a + (b - a) * u; };
+    const Placement now { mix(from_.mount_pitch_deg, to_.mount_pitch_deg),
+        mix(from_.mount_roll_deg, to_.mount_roll_deg), mix(from_.surface_pitch_deg, to_.surface_pitch_deg),
+        mix(from_.surface_roll_deg, to_.surface_roll_deg), mix(from_.yaw_deg, to_.yaw_deg) };
+    return placement_force(now) + (tremor_.specific_force_g(t_ns) - Eigen::Vector3d::UnitZ());
+}
+
+bool PlacementMove::is_static(int64_t t_ns) const
+{
+    return move_s_ <= 0.0 || seconds_of(t_ns) >= move_s_;
+}
+
 // --- Replay -------------------------------------------------------------------------------------
 
 Replay::Replay(std::vector<ReplayPoint> points, double lsb_per_g)
@@ -455,14 +508,14 @@ const std::vector<std::string>& scenario_names()
     return names;
 }
 
-Result<Scenario> make_scenario(std::string_view name, uint64_t seed)
+Result<Scenario> make_scenario(std::string_view name, uint64_t seed, const Placement& placement)
 {
     Scenario s;
     s.name = std::string(name);
     s.error_model = ErrorModel::paper_like(seed);
     if (name == "level") {
-        s.description = "held still, flat and face up";
-        s.motion = std::make_shared<StillMotion>();
+        s.description = "held still, flat and face up (or as [simulation] places it)";
+        s.motion = std::make_shared<PlacementMove>(placement, placement);
     } else if (name == "poses") {
         s.description
             = "the 26 calibration poses (faces, edges, corners), 3 s each with 1.5 s moves, looping";

@@ -143,6 +143,39 @@ private:
     Eigen::Vector3d start_;
 };
 
+// A device standing on a surface, for the zero reference (docs/LEVEL.md): the board mounted in the
+// device a little off square (the pitch and roll it reads when the device stands on a level surface,
+// with no turn about its z axis), the surface tilted (the pitch and roll a perfect instrument reads on
+// it at yaw 0), and the device turned by yaw_deg about the surface's normal (a reversal is half a turn).
+struct Placement {
+    double mount_pitch_deg = 0;
+    double mount_roll_deg = 0;
+    double surface_pitch_deg = 0;
+    double surface_roll_deg = 0;
+    double yaw_deg = 0;
+};
+// The specific force the board feels, in its own frame.
+Eigen::Vector3d placement_force(const Placement& p);
+// What a perfect instrument standing square on the surface reads at p's yaw (pitch, roll in degrees):
+// the truth a zero reference should recover.
+Eigen::Vector2d placement_base_tilt(const Placement& p);
+
+// Held still at `from`, or (move_s > 0) moved smoothly to `to` over move_s, every angle with a
+// smooth-step profile, with hand tremor (as PoseSequence's) while moving; then held at `to`.
+class PlacementMove final : public Motion {
+public:
+    PlacementMove(Placement from, Placement to, double move_s = 0, double tremor_g = 0, uint64_t seed = 1);
+    Eigen::Vector3d specific_force_g(int64_t t_ns) const override;
+    bool is_static(int64_t t_ns) const override;
+    const Placement& target() const { return to_; }
+
+private:
+    Placement from_;
+    Placement to_;
+    double move_s_;
+    PoseSequence tremor_; // a two-pose sequence of the same direction: its tremor, nothing else
+};
+
 // One recorded raw sample: time (s) and counts per axis.
 struct ReplayPoint {
     double t_s = 0.0;
@@ -252,10 +285,10 @@ struct Scenario {
     ErrorModel error_model;
 };
 
-// "level" (still, flat; the default), "poses" (calibration_poses(26), held 3 s, 1.5 s moves,
-// looping), "sweep" (the paper's sweeps, looping), "tumble" (continuous rotation). Every scenario
-// uses ErrorModel::paper_like(seed). An unknown name is an EINVAL Error listing the valid ones.
-Result<Scenario> make_scenario(std::string_view name, uint64_t seed);
+// "level" (still at `placement`: flat, face up by default), "poses" (calibration_poses(26), held 3 s,
+// 1.5 s moves, looping), "sweep" (the paper's sweeps, looping), "tumble" (continuous rotation). Every
+// scenario uses ErrorModel::paper_like(seed). An unknown name is an EINVAL Error listing the valid ones.
+Result<Scenario> make_scenario(std::string_view name, uint64_t seed, const Placement& placement = {});
 const std::vector<std::string>& scenario_names();
 
 } // namespace acceld::sim

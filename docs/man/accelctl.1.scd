@@ -38,9 +38,12 @@ opens the sensor's I2C bus directly, and *fit* calibrates from a recording file.
 
 # DAEMON COMMANDS
 
-*read*
+*read* [*--average* _SECONDS_]
 	Print the latest calibrated sample: pitch and roll in degrees, acceleration in g and its
-	magnitude, the raw counts, and whether a calibration was applied.
+	magnitude, the raw counts, and whether a calibration was applied. With *--average* (0.1 to 3600),
+	a steady reading instead: the mean pitch, roll and inclination over the next _SECONDS_ of
+	samples, each with its standard error (from the samples' own scatter, allowing for the
+	correlation between them), and whether the device stayed still; exit status 75 when it did not.
 
 *watch* [*-n* _COUNT_] [*--rate* _HZ_] [*--raw*]
 	Stream samples until interrupted (Ctrl-C), or until _COUNT_ samples (*-n*, *--count*). On a
@@ -64,6 +67,18 @@ opens the sensor's I2C bus directly, and *fit* calibrates from a recording file.
 	(the default), *pso*, *pso12* or *six-position*. *--dry-run* computes the calibration and prints
 	it without applying or saving it. Ctrl-C cancels the session on the daemon. Only root and the
 	members of the admin group (*socket.admin_group*, by default *acceld-admin*) may calibrate.
+
+*level* [*zero* [*--level-surface*|*--reversal*]|*clear*]
+	The zero reference (see *docs/LEVEL.md*). Alone, print the reference in force: how and when it was
+	made, the mounting offset (or the orientation that reads zero) and, for a reversal, the surface's
+	tilt, each with its standard error. *zero* makes one: the present orientation becomes pitch = roll
+	= 0 (relative); with *--level-surface* on a surface known to be level, so that the offset is the
+	board's mounting offset; with *--reversal* from two placements half a turn apart on the same spot,
+	which measures both the mounting offset and the surface's tilt. Keep the device still when asked,
+	and turn it when asked; Ctrl-C cancels. *clear* removes the reference. *zero* and *clear* are for
+	root and the admin group, like *calibrate*. While a reference applies, pitch and roll are
+	relative to it in every sample (*"reference":true*), and the board's own angles follow as
+	*frame_pitch*, *frame_roll*, *frame_inclination*.
 
 *calibration* [*show*|*reset*|*export* _FILE_]
 	*show* (the default) prints the calibration in force: its file, method, date, the sensor it was

@@ -105,6 +105,10 @@ _/etc/acceld/acceld.toml_
 _/var/lib/acceld/calibration.json_
 	The calibration in force (*daemon.state_dir*).
 
+_/var/lib/acceld/level.json_
+	The zero reference in force (*accelctl level zero*): the raw captures it is computed from, saved
+	atomically beside the calibration and recomputed under every new calibration.
+
 _/run/acceld/acceld.sock_
 	The socket (*socket.path*), owned by root and group *acceld*, mode 0660 under systemd.
 

@@ -132,7 +132,7 @@ The daemon reads the file when it starts: after a change, *systemctl restart acc
 
 *still_window_s* = 0.5, *still_threshold_g* = 0.01
 	Stillness: the standard deviation of every axis over *still_window_s* seconds (0.1 to 10) stays
-	under *still_threshold_g*.
+	under *still_threshold_g*. The zero reference's sessions and steady readings use the same test.
 
 *min_separation_deg* = 20.0
 	A pose closer than this to an earlier one is rejected (degrees, 0 to 90).
@@ -157,8 +157,26 @@ Used only with *acceld --simulate* or *--replay*.
 	The simulated sensor's seed: its errors and noise.
 
 *move_s* = 1.0
-	How long the simulated device takes to turn to each orientation a calibration asks for (seconds,
-	up to 30).
+	How long the simulated device takes to turn to each orientation a calibration asks for, and to
+	turn half a turn for a reversal zero (seconds, up to 30).
+
+*mount_pitch_deg* = 0, *mount_roll_deg* = 0, *surface_pitch_deg* = 0, *surface_roll_deg* = 0, *yaw_deg* = 0
+	The *level* scenario's placement, a known truth for the zero reference: the board mounted off
+	square by the pitch and roll it reads on a level surface, the device standing on a surface tilted
+	by the pitch and roll a perfect instrument reads there, turned by *yaw_deg* about the surface's
+	normal (degrees; -45 to 45, yaw -360 to 360).
+
+# [level]
+
+The zero reference (*accelctl level zero*; see *docs/LEVEL.md*).
+
+*capture_s* = 10
+	Seconds of still samples captured in each placement (0.5 to 600). At the datasheet's noise and
+	40 Hz a placement of 10 s puts about 0.005 degrees of standard error on each angle.
+
+*max_surface_tilt_deg* = 5
+	The reversal refuses a second placement more than twice this far from the first (degrees, 0 to
+	45): the device was flipped, tipped onto another face, or moved to another surface.
 
 # EXAMPLES
 

@@ -15,6 +15,8 @@ add_executable(calib_tests
   calibration_health_test.cpp
   noise_report_test.cpp
   reading_test.cpp
+  steady_reading_test.cpp
+  tilt_reference_test.cpp
   pose_design_test.cpp)
 target_link_libraries(calib_tests PRIVATE acceld_calib acceld_sim GTest::gtest_main)
 target_compile_definitions(calib_tests PRIVATE ACCELD_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")

@@ -8,6 +8,8 @@ add_executable(daemon_tests
   config_test.cpp
   end_to_end_test.cpp
   health_test.cpp
+  level_end_to_end_test.cpp
+  level_test.cpp
   native_watch_test.cpp
   noise_command_test.cpp
   protocol_test.cpp

@@ -290,6 +290,26 @@ TEST(Config, ShippedFileHoldsTheDefaults)
     EXPECT_EQ(shipped->calibration.min_separation_deg, d.calibration.min_separation_deg);
     EXPECT_EQ(shipped->calibration.method, d.calibration.method);
     EXPECT_EQ(shipped->simulation.move_s, d.simulation.move_s);
+    EXPECT_EQ(shipped->level.capture_s, d.level.capture_s);
+    EXPECT_EQ(shipped->level.max_surface_tilt_deg, d.level.max_surface_tilt_deg);
+}
+
+TEST(Config, LevelAndTheSimulatedPlacement)
+{
+    auto c = parse_config("[level]\ncapture_s = 5\nmax_surface_tilt_deg = 2\n[simulation]\nmount_pitch_deg = 2.0\n"
+                          "surface_roll_deg = 0.3\nyaw_deg = 180\n",
+        "acceld.toml");
+    ASSERT_TRUE(c.ok()) << c.error().message();
+    EXPECT_EQ(c->level.capture_s, 5);
+    EXPECT_EQ(c->level.max_surface_tilt_deg, 2);
+    EXPECT_EQ(c->simulation.mount_pitch_deg, 2.0);
+    EXPECT_EQ(c->simulation.surface_roll_deg, 0.3);
+    EXPECT_EQ(c->simulation.yaw_deg, 180);
+    auto bad = parse_config("[level]\ncapture_s = 0.1\n", "acceld.toml");
+    ASSERT_FALSE(bad.ok());
+    EXPECT_NE(bad.error().message().find("level.capture_s"), std::string::npos) << bad.error().message();
+    EXPECT_FALSE(parse_config("[simulation]\nsurface_pitch_deg = 60\n", "acceld.toml").ok());
+    EXPECT_FALSE(parse_config("[level]\nspeed = 1\n", "acceld.toml").ok());
 }
 
 } // namespace

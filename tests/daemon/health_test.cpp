@@ -23,23 +23,6 @@ const char* kQuickHealth = R"(
 health_window_s = 5
 )";
 
-// The coefficients that undo the "level" scenario's error model (simulation seed 1).
-void write_true_calibration(const std::string& state_dir)
-{
-    const sim::ErrorModel model = sim::ErrorModel::paper_like(1);
-    calib::CoefficientsFile f;
-    f.sensor.bus = "simulated";
-    f.created = "2026-01-01T00:00:00Z";
-    f.method = "auto";
-    f.residual_g = 0.004; // what a fit of the simulated part leaves, mostly its noise
-    f.samples = 1000;
-    f.poses = 12;
-    f.coefficients.K = model.true_K();
-    f.coefficients.b = model.true_b();
-    std::filesystem::create_directories(state_dir);
-    ASSERT_TRUE(calib::save_coefficients(state_dir + "/calibration.json", f).ok());
-}
-
 // Polls STATUS until calibration.health.verdict is `verdict`, for at most `seconds`.
 std::optional<json> wait_for_verdict(TestClient& c, const std::string& verdict, int seconds)
 {

@@ -189,6 +189,69 @@ TEST(Protocol, RawLineCarriesTheDeviceSampleInCounts)
     EXPECT_TRUE(k["mono"].is_null());
 }
 
+TEST(Protocol, LevelRequestsAndSteadyReads)
+{
+    EXPECT_EQ(ok(R"({"cmd":"level"})").cmd, Request::Cmd::kLevel);
+    EXPECT_EQ(ok(R"({"cmd":"level_clear"})").cmd, Request::Cmd::kLevelClear);
+    EXPECT_EQ(ok(R"({"cmd":"level_cancel"})").cmd, Request::Cmd::kLevelCancel);
+    const Request z = ok(R"({"cmd":"level_zero"})");
+    EXPECT_EQ(z.cmd, Request::Cmd::kLevelZero);
+    EXPECT_EQ(z.method, "relative");
+    EXPECT_EQ(ok(R"({"cmd":"level_zero","method":"reversal"})").method, "reversal");
+    EXPECT_EQ(ok(R"({"cmd":"level_zero","method":"level_surface"})").method, "level_surface");
+    EXPECT_NE(bad(R"({"cmd":"level_zero","method":"magic"})").message.find("reversal"), std::string::npos);
+    EXPECT_NE(bad(R"({"cmd":"level_zero","method":3})").message.find("method"), std::string::npos);
+    EXPECT_NE(bad(R"({"cmd":"level","method":"reversal"})").message.find("unknown field"), std::string::npos);
+    EXPECT_DOUBLE_EQ(ok(R"({"cmd":"read","average_s":2.5})").average_s, 2.5);
+    EXPECT_DOUBLE_EQ(ok(R"({"cmd":"read"})").average_s, 0);
+    EXPECT_NE(bad(R"({"cmd":"read","average_s":0})").message.find("between"), std::string::npos);
+    EXPECT_NE(bad(R"({"cmd":"read","average_s":4000})").message.find("between"), std::string::npos);
+    EXPECT_NE(bad(R"({"cmd":"read","average_s":"long"})").message.find("number"), std::string::npos);
+    EXPECT_NE(bad(R"({"cmd":"read","rate_hz":2})").message.find("unknown field"), std::string::npos);
+
+    Request steady;
+    steady.cmd = Request::Cmd::kRead;
+    steady.average_s = 10;
+    EXPECT_DOUBLE_EQ(ok(request_object(steady).dump()).average_s, 10);
+    Request zero;
+    zero.cmd = Request::Cmd::kLevelZero;
+    zero.method = "reversal";
+    EXPECT_EQ(ok(request_object(zero).dump()).method, "reversal");
+    for (auto cmd : { Request::Cmd::kLevel, Request::Cmd::kLevelClear, Request::Cmd::kLevelCancel }) {
+        Request r;
+        r.cmd = cmd;
+        EXPECT_EQ(ok(request_object(r).dump()).cmd, cmd) << cmd_name(cmd);
+    }
+}
+
+// With a zero reference, SAMPLE says so and carries the device frame's angles too; without one it says
+// so and carries nothing more.
+TEST(Protocol, SampleSaysWhetherAReferenceApplies)
+{
+    Reading r;
+    r.g = Eigen::Vector3d(0, 0, 1);
+    std::string plain;
+    append_sample_open(plain, r, 9.80665);
+    close_sample(plain, 0);
+    const auto p = nlohmann::json::parse(plain);
+    EXPECT_EQ(p["reference"], false);
+    EXPECT_FALSE(p.contains("frame_pitch"));
+    r.reference = true;
+    r.pitch_deg = 0.8;
+    r.frame_pitch_deg = 2.8;
+    r.frame_roll_deg = -1.2;
+    r.frame_inclination_deg = 3.05;
+    std::string line;
+    append_sample_open(line, r, 9.80665);
+    close_sample(line, 0);
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_EQ(j["reference"], true);
+    EXPECT_DOUBLE_EQ(j["pitch"].get<double>(), 0.8);
+    EXPECT_DOUBLE_EQ(j["frame_pitch"].get<double>(), 2.8);
+    EXPECT_DOUBLE_EQ(j["frame_roll"].get<double>(), -1.2);
+    EXPECT_DOUBLE_EQ(j["frame_inclination"].get<double>(), 3.05);
+}
+
 TEST(Protocol, ErrorLineCarriesTheCode)
 {
     const auto j = nlohmann::json::parse(error_line(ErrorCode::kBusy, "calibration already running"));

@@ -11,12 +11,16 @@
 #include <thread>
 
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <poll.h>
 #include <spawn.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
+
+#include "calib/coefficients_file.h"
+#include "sim/physics.h"
 
 extern char** environ;
 
@@ -229,6 +233,22 @@ bool TestClient::closed_by_peer(int timeout_ms)
         }
     }
     return false;
+}
+
+void write_true_calibration(const std::string& state_dir, uint64_t seed)
+{
+    const sim::ErrorModel model = sim::ErrorModel::paper_like(seed);
+    calib::CoefficientsFile f;
+    f.sensor.bus = "simulated";
+    f.created = "2026-01-01T00:00:00Z";
+    f.method = "auto";
+    f.residual_g = 0.004; // what a fit of the simulated part leaves, mostly its noise
+    f.samples = 1000;
+    f.poses = 12;
+    f.coefficients.K = model.true_K();
+    f.coefficients.b = model.true_b();
+    std::filesystem::create_directories(state_dir);
+    ASSERT_TRUE(calib::save_coefficients(state_dir + "/calibration.json", f).ok());
 }
 
 int run_program(const std::vector<std::string>& argv, std::string* out, int timeout_ms, std::string* err)

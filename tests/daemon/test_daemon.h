@@ -3,6 +3,7 @@
 // client of its real socket.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -66,6 +67,10 @@ private:
     std::string buffer_;
     nlohmann::json version_;
 };
+
+// Writes state_dir/calibration.json with the coefficients that undo the "level" scenario's error model
+// (simulation seed `seed`), for the simulated sensor: the daemon then runs with its true calibration.
+void write_true_calibration(const std::string& state_dir, uint64_t seed = 1);
 
 // Runs a program to completion; returns its exit status and captures its stdout (and its stderr, when
 // `err` is given).

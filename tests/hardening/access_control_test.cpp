@@ -92,7 +92,7 @@ std::string try_requests(const std::string& socket)
         return "NO VERSION";
     std::string out;
     for (const char* cmd : { "read", "status", "calibration", "calibrate", "calibrate_cancel",
-             "calibration_reset", "simulate_fault" }) {
+             "calibration_reset", "simulate_fault", "level", "level_zero", "level_cancel", "level_clear" }) {
         json req = { { "cmd", cmd } };
         if (std::string(cmd) == "calibrate")
             req["dry_run"] = true;
@@ -208,6 +208,10 @@ TEST_F(HardeningAccessControl, SocketGroupMemberReadsButIsRefusedCalibrationComm
     EXPECT_EQ(r["calibrate_cancel"], "ERROR permission") << *out;
     EXPECT_EQ(r["calibration_reset"], "ERROR permission") << *out;
     EXPECT_EQ(r["simulate_fault"], "ERROR permission") << *out;
+    EXPECT_EQ(r["level"], "LEVEL -") << *out;
+    EXPECT_EQ(r["level_zero"], "ERROR permission") << *out;
+    EXPECT_EQ(r["level_cancel"], "ERROR permission") << *out;
+    EXPECT_EQ(r["level_clear"], "ERROR permission") << *out;
 }
 
 TEST_F(HardeningAccessControl, AdminGroupMemberMayCalibrateCancelAndReset)
@@ -220,6 +224,9 @@ TEST_F(HardeningAccessControl, AdminGroupMemberMayCalibrateCancelAndReset)
     EXPECT_EQ(r["calibrate_cancel"], "PROGRESS -") << *out;
     EXPECT_EQ(r["calibration_reset"], "CALIBRATION -") << *out;
     EXPECT_EQ(r["simulate_fault"], "FAULT -") << *out;
+    EXPECT_EQ(r["level_zero"], "PROGRESS -") << *out;
+    EXPECT_EQ(r["level_cancel"], "PROGRESS -") << *out;
+    EXPECT_EQ(r["level_clear"], "LEVEL -") << *out;
 }
 
 TEST_F(HardeningAccessControl, RootMayCalibrate)
