@@ -1,16 +1,15 @@
 // SPDX-License-Identifier: MIT
 // What accelctl's daemon commands share (defined in client_commands.cpp): a connection to the socket,
-// one request and its answer, errors turned into exit statuses, Ctrl-C caught so that a session can be
-// cancelled on the daemon.
+// one request and its answer, errors turned into exit statuses (Ctrl-C and the waits: daemon_wait.h).
 #pragma once
 
-#include <csignal>
 #include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "cli/client_commands.h"
+#include "cli/daemon_wait.h"
 #include "common/status.h"
 #include "protocol/client_connection.h"
 #include "protocol/protocol.h"
@@ -19,10 +18,6 @@ namespace acceld::cli {
 
 // A request with no fields but its command.
 nlohmann::json request_for(protocol::Request::Cmd cmd);
-
-// Set by SIGINT/SIGTERM once catch_interrupts() ran; the waits then return EINTR.
-extern volatile std::sig_atomic_t g_interrupted;
-void catch_interrupts();
 
 struct Session {
     std::optional<protocol::ClientConnection> conn;

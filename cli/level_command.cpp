@@ -71,7 +71,7 @@ int cmd_level_zero(const ClientOptions& o, const std::string& method)
     std::string last_instruction;
     bool cancel_sent = false;
     for (;;) {
-        if (g_interrupted && !cancel_sent) {
+        if (interrupted() && !cancel_sent) {
             cancel_sent = true;
             std::fprintf(stderr, "accelctl: cancelling the level session\n");
             (void)s.conn->send(request_for(Request::Cmd::kLevelCancel));
