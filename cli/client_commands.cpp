@@ -569,7 +569,8 @@ void add_client_commands(CLI::App& app, ClientOptions& o, int& exit_code)
             "device stayed still")
         ->check(CLI::Range(protocol::kMinAverageS, protocol::kMaxAverageS));
     read->add_flag("--json", o.json, "print the SAMPLE (or STEADY) object");
-    read->callback([&o, &exit_code, average] { exit_code = *average > 0 ? cmd_steady_read(o, *average) : cmd_read(o); });
+    read->callback(
+        [&o, &exit_code, average] { exit_code = *average > 0 ? cmd_steady_read(o, *average) : cmd_read(o); });
 
     auto* watch = app.add_subcommand("watch", "stream samples until Ctrl-C (or COUNT samples)");
     auto count = std::make_shared<long>(0);

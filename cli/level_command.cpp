@@ -165,7 +165,8 @@ void add_level_commands(CLI::App& app, ClientOptions& o, int& exit_code)
     auto* zero = level->add_subcommand("zero", "make the zero reference (administrators)");
     auto surface = std::make_shared<bool>(false);
     auto reversal = std::make_shared<bool>(false);
-    auto* s_opt = zero->add_flag("--level-surface", *surface, "the device stands on a surface known to be level");
+    auto* s_opt
+        = zero->add_flag("--level-surface", *surface, "the device stands on a surface known to be level");
     auto* r_opt = zero->add_flag("--reversal", *reversal,
         "two placements half a turn apart on the same spot: the mounting offset and the surface's tilt");
     s_opt->excludes(r_opt);

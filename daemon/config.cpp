@@ -477,14 +477,16 @@ Result<Config> parse_config(std::string_view text, std::string_view origin)
         if (!(s = t.read("move_s", c.move_s,
                   [](double v) { return v > 0 && v <= 30 ? "" : "must be between 0 and 30 s"; })))
             return s.error();
-        const auto small_angle = [](double v) { return v >= -45 && v <= 45 ? "" : "must be between -45 and 45 degrees"; };
+        const auto small_angle
+            = [](double v) { return v >= -45 && v <= 45 ? "" : "must be between -45 and 45 degrees"; };
         if (!(s = t.read("mount_pitch_deg", c.mount_pitch_deg, small_angle))
             || !(s = t.read("mount_roll_deg", c.mount_roll_deg, small_angle))
             || !(s = t.read("surface_pitch_deg", c.surface_pitch_deg, small_angle))
             || !(s = t.read("surface_roll_deg", c.surface_roll_deg, small_angle)))
             return s.error();
-        if (!(s = t.read("yaw_deg", c.yaw_deg,
-                  [](double v) { return v >= -360 && v <= 360 ? "" : "must be between -360 and 360 degrees"; })))
+        if (!(s = t.read("yaw_deg", c.yaw_deg, [](double v) {
+                return v >= -360 && v <= 360 ? "" : "must be between -360 and 360 degrees";
+            })))
             return s.error();
         if (!(s = t.finish()))
             return s.error();

@@ -32,8 +32,8 @@ public:
 class Fanout {
 public:
     // Every reference outlives the fan-out.
-    Fanout(const Config& config, SensorRuntime& sensor, const CalibrationStore& store, const LevelStore& level,
-        const HealthWatch& health, ClientTable& clients, SampleObserver& observer);
+    Fanout(const Config& config, SensorRuntime& sensor, const CalibrationStore& store,
+        const LevelStore& level, const HealthWatch& health, ClientTable& clients, SampleObserver& observer);
 
     // Starts after what the ring holds now.
     void start();

@@ -41,8 +41,8 @@ void LevelController::start(uint64_t client, const protocol::Request& r, bool sa
     }
     if (!samples_ready) {
         clients_.send(client,
-            protocol::error_line(ErrorCode::kUnavailable,
-                "cannot zero: no samples (the sensor is " + sensor_.state() + ")"));
+            protocol::error_line(
+                ErrorCode::kUnavailable, "cannot zero: no samples (the sensor is " + sensor_.state() + ")"));
         return;
     }
     LevelSessionOptions o;
@@ -64,12 +64,14 @@ bool LevelController::cancel(uint64_t client)
     if (!running())
         return false;
     if (owner_ != client) {
-        clients_.send(owner_, protocol::to_line(protocol::progress_object(
-                                  { "cancelled", 0, 0, 0, "", "Level session cancelled by another client.", {}, {}, {} })));
+        clients_.send(owner_,
+            protocol::to_line(protocol::progress_object(
+                { "cancelled", 0, 0, 0, "", "Level session cancelled by another client.", {}, {}, {} })));
         clients_.flush(owner_);
     }
-    clients_.send(client, protocol::to_line(protocol::progress_object({ "cancelled", 0, 0, 0, "",
-                              "Level session cancelled; the zero reference in force is unchanged.", {}, {}, {} })));
+    clients_.send(client,
+        protocol::to_line(protocol::progress_object({ "cancelled", 0, 0, 0, "",
+            "Level session cancelled; the zero reference in force is unchanged.", {}, {}, {} })));
     log::notice("level session cancelled by client " + std::to_string(client));
     session_.reset();
     return true;
@@ -165,9 +167,10 @@ void LevelController::finish()
         solved->offset.roll_deg);
     log::notice(buf);
     clients_.calibration_changed();
-    clients_.send(owner, protocol::to_line(protocol::progress_object({ "done", static_cast<int>(record.captures.size()),
-                             static_cast<int>(record.captures.size()), 1.0, "",
-                             "Zero reference applied and saved.", {}, {}, {} })));
+    clients_.send(owner,
+        protocol::to_line(protocol::progress_object(
+            { "done", static_cast<int>(record.captures.size()), static_cast<int>(record.captures.size()), 1.0,
+                "", "Zero reference applied and saved.", {}, {}, {} })));
     clients_.send(owner, protocol::to_line(level_.to_json(true)));
     clients_.flush(owner);
 }

@@ -45,7 +45,8 @@ std::string LevelSession::instruction() const
     case State::kDone:
         return "Done.";
     case State::kAwaitingTurn:
-        return "Turn the device half a turn (180 degrees) about the vertical, on the same spot, the same face "
+        return "Turn the device half a turn (180 degrees) about the vertical, on the same spot, the same "
+               "face "
                "down, and keep it still.";
     case State::kWaiting:
     case State::kCapturing:
@@ -70,7 +71,8 @@ LevelProgress LevelSession::progress(std::string state, std::string message, dou
     p.placement = static_cast<int>(captures_.size());
     p.placements = placements();
     p.fraction = std::clamp(
-        (static_cast<double>(captures_.size()) + capture_fraction) / static_cast<double>(placements()), 0.0, 1.0);
+        (static_cast<double>(captures_.size()) + capture_fraction) / static_cast<double>(placements()), 0.0,
+        1.0);
     p.instruction = instruction();
     p.message = std::move(message);
     return p;
@@ -177,7 +179,8 @@ bool LevelSession::feed(const driver::Sample& sample, std::vector<LevelProgress>
         capture_.emplace(capture_options());
         last_quarter_ = 0;
         out.push_back(progress("capturing",
-            "Still: capturing placement " + std::to_string(captures_.size() + 1) + ", keep the device still."));
+            "Still: capturing placement " + std::to_string(captures_.size() + 1)
+                + ", keep the device still."));
         capture_->add(h, now);
         return false;
     case State::kCapturing:
@@ -202,10 +205,12 @@ bool LevelSession::feed(const driver::Sample& sample, std::vector<LevelProgress>
     }
     const calib::StillVerdict verdict = capture_->still();
     if (!verdict.still) {
-        back_to_waiting("The capture is refused: " + verdict.why + ". Keep the device still. " + instruction(), out);
+        back_to_waiting(
+            "The capture is refused: " + verdict.why + ". Keep the device still. " + instruction(), out);
         return false;
     }
-    captures_.push_back({ capture_->mean(), capture_->axis_standard_errors(), capture_->count(), capture_->span_s() });
+    captures_.push_back(
+        { capture_->mean(), capture_->axis_standard_errors(), capture_->count(), capture_->span_s() });
     capture_.reset();
     window_.clear();
     if (static_cast<int>(captures_.size()) == placements()) {

@@ -82,8 +82,9 @@ std::string level_json_text(const LevelRecord& r, const calib::TiltReference* so
         { "lsb_per_g", r.sensor.lsb_per_g } };
     json captures = json::array();
     for (const auto& c : r.captures)
-        captures.push_back({ { "mean_counts", vec_json(c.mean_counts) }, { "se_counts", vec_json(c.se_counts) },
-            { "samples", c.samples }, { "duration_s", c.duration_s } });
+        captures.push_back(
+            { { "mean_counts", vec_json(c.mean_counts) }, { "se_counts", vec_json(c.se_counts) },
+                { "samples", c.samples }, { "duration_s", c.duration_s } });
     j["captures"] = captures;
     // For people reading the file; the daemon recomputes it from the captures.
     if (solved) {
@@ -110,7 +111,8 @@ Result<LevelRecord> parse_level(std::string_view text, std::string_view source)
                 && k != "sensor" && k != "captures" && k != "as_saved")
                 throw std::invalid_argument(k + ": unknown field");
         }
-        for (const char* k : { "format", "version", "method", "created", "made_under", "sensor", "captures" }) {
+        for (const char* k :
+            { "format", "version", "method", "created", "made_under", "sensor", "captures" }) {
             if (!j.contains(k))
                 throw std::invalid_argument(std::string(k) + ": missing");
         }
@@ -268,7 +270,8 @@ std::optional<std::string> LevelStore::follow(
         calibration_words(calibration).c_str(), applied_->offset.pitch_deg, applied_->offset.roll_deg);
     report_ = buf;
     if (before) {
-        std::snprintf(buf, sizeof buf, " (was %.3f, %.3f)", before->offset.pitch_deg, before->offset.roll_deg);
+        std::snprintf(
+            buf, sizeof buf, " (was %.3f, %.3f)", before->offset.pitch_deg, before->offset.roll_deg);
         report_ += buf;
     }
     return report_;
@@ -302,7 +305,8 @@ Status LevelStore::clear()
         return Error(s.error().code(), s.error().message() + " (the zero reference in force is unchanged)");
     record_.reset();
     applied_.reset();
-    report_ = "zero reference cleared: angles are the device frame's" + (warning.empty() ? "" : "; " + warning);
+    report_
+        = "zero reference cleared: angles are the device frame's" + (warning.empty() ? "" : "; " + warning);
     return {};
 }
 

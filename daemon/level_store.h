@@ -51,7 +51,8 @@ public:
     // Called with what is in force now (cheap when nothing changed): a new calibration, a reset or a
     // newly read DEVID recomputes the reference from its captures, or withdraws it. Returns the words
     // for the log when something changed.
-    std::optional<std::string> follow(const calib::SensorIdentity& sensor, const calib::CoefficientsFile* calibration);
+    std::optional<std::string> follow(
+        const calib::SensorIdentity& sensor, const calib::CoefficientsFile* calibration);
     // The same for the sensor last seen: for every sample, so that no sample goes out under a
     // reference computed for another calibration.
     std::optional<std::string> follow(const calib::CoefficientsFile* calibration);

@@ -49,8 +49,8 @@ Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& confi
     auto impl = std::make_unique<Impl>();
     impl->config = config;
     const SimulationConfig& simc = config.simulation;
-    impl->placement = { simc.mount_pitch_deg, simc.mount_roll_deg, simc.surface_pitch_deg, simc.surface_roll_deg,
-        simc.yaw_deg };
+    impl->placement = { simc.mount_pitch_deg, simc.mount_roll_deg, simc.surface_pitch_deg,
+        simc.surface_roll_deg, simc.yaw_deg };
     impl->ring = std::make_unique<RingBuffer<driver::Sample>>(config.sensor.ring_capacity);
 
     driver::SamplerConfig sc;

@@ -262,7 +262,8 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
     // calibration changes (a session, a reset, SIGHUP) or withdrawn when the sensor is not its own.
     void follow_reference(bool recheck_sensor = true)
     {
-        auto changed = recheck_sensor ? level.follow(sensor.identity(), store.active()) : level.follow(store.active());
+        auto changed
+            = recheck_sensor ? level.follow(sensor.identity(), store.active()) : level.follow(store.active());
         if (changed)
             log::notice(*changed);
     }
@@ -340,8 +341,8 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
             log::notice("calibration reset by client " + std::to_string(c.id));
             follow_reference();
             status.update_line(true);
-            return clients.send_control(
-                c, to_line(protocol::with_level_report(store.to_json(), level.record() ? level.report() : "")));
+            return clients.send_control(c,
+                to_line(protocol::with_level_report(store.to_json(), level.record() ? level.report() : "")));
         case Request::Cmd::kCalibrate:
             if (!c.admin)
                 return deny(c, "calibrate");
@@ -360,7 +361,8 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
             if (!c.admin)
                 return deny(c, "level_cancel");
             if (!leveling.cancel(c.id))
-                return clients.send_control(c, error_line(ErrorCode::kUnavailable, "no level session running"));
+                return clients.send_control(
+                    c, error_line(ErrorCode::kUnavailable, "no level session running"));
             return;
         case Request::Cmd::kLevelClear:
             if (!c.admin)

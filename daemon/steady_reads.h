@@ -21,7 +21,8 @@ namespace acceld::daemon {
 class SteadyReads {
 public:
     // Every reference outlives the room.
-    SteadyReads(const Config& config, const Fanout& fanout, const LevelStore& level, CalibrationClients& clients);
+    SteadyReads(
+        const Config& config, const Fanout& fanout, const LevelStore& level, CalibrationClients& clients);
 
     // `read` with average_s from `client`: an ERROR line to answer with, or "" (the STEADY comes later).
     std::string start(uint64_t client, double average_s, int64_t now_ns);

@@ -194,8 +194,7 @@ std::variant<Request, RequestError> parse_request(std::string_view line)
     if (r.cmd == Request::Cmd::kLevelZero) {
         r.method = "relative";
         if (const auto it = j.find("method"); it != j.end()) {
-            if (!it->is_string()
-                || (*it != "relative" && *it != "level_surface" && *it != "reversal"))
+            if (!it->is_string() || (*it != "relative" && *it != "level_surface" && *it != "reversal"))
                 return bad("\"method\" must be \"relative\", \"level_surface\" or \"reversal\"");
             r.method = it->get<std::string>();
         }

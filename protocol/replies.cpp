@@ -184,12 +184,14 @@ json level_object(const LevelReply& l)
             j["placements_apart"] = r->placements_apart_deg;
         }
         const auto& m = r->rotation;
-        j["rotation"] = { { m(0, 0), m(0, 1), m(0, 2) }, { m(1, 0), m(1, 1), m(1, 2) }, { m(2, 0), m(2, 1), m(2, 2) } };
+        j["rotation"]
+            = { { m(0, 0), m(0, 1), m(0, 2) }, { m(1, 0), m(1, 1), m(1, 2) }, { m(2, 0), m(2, 1), m(2, 2) } };
         json captures = json::array();
         for (const auto& c : r->captures)
-            captures.push_back({ { "mean_counts", { c.mean_counts.x(), c.mean_counts.y(), c.mean_counts.z() } },
-                { "se_counts", { c.se_counts.x(), c.se_counts.y(), c.se_counts.z() } }, { "samples", c.samples },
-                { "duration_s", c.duration_s } });
+            captures.push_back(
+                { { "mean_counts", { c.mean_counts.x(), c.mean_counts.y(), c.mean_counts.z() } },
+                    { "se_counts", { c.se_counts.x(), c.se_counts.y(), c.se_counts.z() } },
+                    { "samples", c.samples }, { "duration_s", c.duration_s } });
         j["captures"] = captures;
     }
     return j;
@@ -201,9 +203,10 @@ json steady_object(const SteadyReply& s)
     json j = { { "class", "STEADY" }, { "average_s", s.average_s }, { "duration_s", t.span_s },
         { "samples", t.samples }, { "effective_samples", t.effective_samples }, { "mono", s.mono_s },
         { "end_mono", s.end_mono_s }, { "pitch", t.tilt.pitch_deg }, { "roll", t.tilt.roll_deg },
-        { "inclination", t.tilt.inclination_deg }, { "pitch_se", t.pitch_se_deg }, { "roll_se", t.roll_se_deg },
-        { "inclination_se", t.inclination_se_deg }, { "g", { t.mean_g.x(), t.mean_g.y(), t.mean_g.z() } },
-        { "calibrated", s.calibrated }, { "reference", s.reference }, { "still", t.verdict.still } };
+        { "inclination", t.tilt.inclination_deg }, { "pitch_se", t.pitch_se_deg },
+        { "roll_se", t.roll_se_deg }, { "inclination_se", t.inclination_se_deg },
+        { "g", { t.mean_g.x(), t.mean_g.y(), t.mean_g.z() } }, { "calibrated", s.calibrated },
+        { "reference", s.reference }, { "still", t.verdict.still } };
     if (!t.verdict.still)
         j["message"] = t.verdict.why;
     if (s.frame) {

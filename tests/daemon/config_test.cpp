@@ -308,8 +308,9 @@ TEST(Config, ShippedFileHoldsTheDefaults)
 
 TEST(Config, LevelAndTheSimulatedPlacement)
 {
-    auto c = parse_config("[level]\ncapture_s = 5\nmax_surface_tilt_deg = 2\n[simulation]\nmount_pitch_deg = 2.0\n"
-                          "surface_roll_deg = 0.3\nyaw_deg = 180\n",
+    auto c = parse_config(
+        "[level]\ncapture_s = 5\nmax_surface_tilt_deg = 2\n[simulation]\nmount_pitch_deg = 2.0\n"
+        "surface_roll_deg = 0.3\nyaw_deg = 180\n",
         "acceld.toml");
     ASSERT_TRUE(c.ok()) << c.error().message();
     EXPECT_EQ(c->level.capture_s, 5);

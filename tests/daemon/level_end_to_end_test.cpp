@@ -47,8 +47,8 @@ std::string temp_dir()
 json steady(const TestDaemon& d, double seconds, int* rc = nullptr)
 {
     std::string out;
-    const int code = run_program({ ACCELCTL_BINARY, "--socket", d.socket(), "--json", "read", "--average",
-                                     std::to_string(seconds) },
+    const int code = run_program(
+        { ACCELCTL_BINARY, "--socket", d.socket(), "--json", "read", "--average", std::to_string(seconds) },
         &out, static_cast<int>(seconds * 1000) + 30000);
     if (rc)
         *rc = code;
@@ -85,8 +85,9 @@ TEST(LevelEndToEnd, ReversalRecoversTheSurfaceTiltAndThenAKnownRotation)
     EXPECT_TRUE(asked_to_turn);
     const double sp = level["surface"]["pitch"].get<double>(), sr = level["surface"]["roll"].get<double>();
     const double mp = level["offset"]["pitch"].get<double>(), mr = level["offset"]["roll"].get<double>();
-    std::printf("reversal: surface pitch %.4f (error %+.4f, se %.4f) roll %.4f (error %+.4f, se %.4f); mounting "
-                "pitch %.4f (error %+.4f) roll %.4f (error %+.4f)\n",
+    std::printf(
+        "reversal: surface pitch %.4f (error %+.4f, se %.4f) roll %.4f (error %+.4f, se %.4f); mounting "
+        "pitch %.4f (error %+.4f) roll %.4f (error %+.4f)\n",
         sp, sp - 0.8, level["surface"]["pitch_se"].get<double>(), sr, sr - 0.3,
         level["surface"]["roll_se"].get<double>(), mp, mp - 2.0, mr, mr + 1.5);
     EXPECT_NEAR(sp, 0.8, 0.02);
@@ -122,7 +123,8 @@ TEST(LevelEndToEnd, ReversalRecoversTheSurfaceTiltAndThenAKnownRotation)
     EXPECT_EQ(r["calibrated"], true);
     EXPECT_EQ(r["still"], true);
     const double kp = r["pitch"].get<double>(), kr = r["roll"].get<double>();
-    std::printf("known rotation (1.5, -0.7): read pitch %.4f (error %+.4f) roll %.4f (error %+.4f), se %.4f %.4f\n",
+    std::printf(
+        "known rotation (1.5, -0.7): read pitch %.4f (error %+.4f) roll %.4f (error %+.4f), se %.4f %.4f\n",
         kp, kp - 1.5, kr, kr + 0.7, r["pitch_se"].get<double>(), r["roll_se"].get<double>());
     EXPECT_NEAR(kp, 1.5, 0.02);
     EXPECT_NEAR(kr, -0.7, 0.02);

@@ -29,15 +29,20 @@ public:
     // Holds the placement still for `seconds` with seeded noise of `noise` counts; true when done.
     bool hold(const sim::Placement& p, double seconds, double noise = 0.5)
     {
-        return run(seconds, [&](double) { return sim::placement_force(p); }, noise);
+        return run(
+            seconds, [&](double) { return sim::placement_force(p); }, noise);
     }
     // Shakes the device as hands turning it do.
     bool shake(const sim::Placement& p, double seconds)
     {
-        return run(seconds, [&](double t) { return sim::placement_force(p) + Eigen::Vector3d(0.05 * std::sin(40 * t), 0, 0); }, 0.5);
+        return run(
+            seconds,
+            [&](double t) {
+                return sim::placement_force(p) + Eigen::Vector3d(0.05 * std::sin(40 * t), 0, 0);
+            },
+            0.5);
     }
-    template <typename Force>
-    bool run(double seconds, Force force, double noise)
+    template <typename Force> bool run(double seconds, Force force, double noise)
     {
         const int n = static_cast<int>(seconds * 40);
         for (int i = 0; i < n; ++i) {
@@ -111,7 +116,8 @@ TEST(LevelSession, ReversalAsksForTheHalfTurnAndWaitsForAMove)
     EXPECT_FALSE(f.shake(kB, 1));
     EXPECT_TRUE(f.hold(kB, 4));
     ASSERT_EQ(s.captures().size(), 2u);
-    auto r = calib::solve_reference(calib::ZeroMethod::kReversal, s.captures(), nullptr, 256, Eigen::Matrix3d::Identity());
+    auto r = calib::solve_reference(
+        calib::ZeroMethod::kReversal, s.captures(), nullptr, 256, Eigen::Matrix3d::Identity());
     ASSERT_TRUE(r.ok());
     EXPECT_NEAR(r->surface->pitch_deg, 0.8, 0.02);
     EXPECT_NEAR(r->surface->roll_deg, 0.3, 0.02);
@@ -134,7 +140,8 @@ TEST(LevelSession, ACreepDuringACaptureIsRefused)
     LevelSession s(options(calib::ZeroMethod::kRelative));
     Feeder f(s);
     // Half a degree of pitch over the 2 s capture: too slow for the window's scatter, not for the halves.
-    bool done = f.run(2.6, [](double t) { return sim::pose_attitude(0.5 * t / 2, 0); }, 0.3);
+    bool done = f.run(
+        2.6, [](double t) { return sim::pose_attitude(0.5 * t / 2, 0); }, 0.3);
     EXPECT_FALSE(done);
     EXPECT_TRUE(f.said("waiting", "shifted")) << (f.out.empty() ? "" : f.out.back().message);
 }
@@ -205,7 +212,8 @@ protected:
         r.sensor = simulated();
         r.made_under = "auto, 2026-01-01T00:00:00Z";
         for (const auto& p : { kA, kB })
-            r.captures.push_back({ m.apply(sim::placement_force(p)), Eigen::Vector3d::Constant(0.03), 400, 10 });
+            r.captures.push_back(
+                { m.apply(sim::placement_force(p)), Eigen::Vector3d::Constant(0.03), 400, 10 });
         return r;
     }
 
@@ -220,7 +228,8 @@ TEST_F(LevelStoreTest, SavedAtomicallyLoadedAgainAndRecomputedFromItsCaptures)
     EXPECT_NE(store.load(simulated(), &cal).find("no zero reference"), std::string::npos);
     EXPECT_EQ(store.rotation(), nullptr);
     const LevelRecord rec = reversal(model);
-    auto solved = calib::solve_reference(rec.method, rec.captures, &cal.coefficients, 256, Eigen::Matrix3d::Identity());
+    auto solved = calib::solve_reference(
+        rec.method, rec.captures, &cal.coefficients, 256, Eigen::Matrix3d::Identity());
     ASSERT_TRUE(solved.ok());
     ASSERT_TRUE(store.save_and_apply(rec, *solved).ok());
     ASSERT_NE(store.rotation(), nullptr);
@@ -290,8 +299,8 @@ TEST_F(LevelStoreTest, AnotherSensorsReferenceIsNotApplied)
 
 TEST_F(LevelStoreTest, ACorruptFileIsSetAsideAndNothingApplies)
 {
-    for (const std::string& text : { std::string("{not json"), std::string("{\"format\":\"acceld-level\"}"),
-             std::string("[1,2,3]") }) {
+    for (const std::string& text :
+        { std::string("{not json"), std::string("{\"format\":\"acceld-level\"}"), std::string("[1,2,3]") }) {
         std::ofstream(dir_ + "/level.json") << text;
         LevelStore store(dir_, Eigen::Matrix3d::Identity(), {});
         const std::string report = store.load(simulated(), nullptr);
