@@ -181,13 +181,37 @@ StillVerdict SteadyAccumulator::still() const
     double worst_z = 0;
     Vec3 drift = Vec3::Zero();
     Vec3 drift_var = Vec3::Zero();
+    // The halves' errors come from the scatter about a straight line through the whole window: a creep
+    // would otherwise read as correlation (a long autocorrelation time) and hide itself in the errors.
+    const size_t m = blocks_.size();
+    const double centre = (static_cast<double>(m) - 1) / 2;
     for (int axis = 0; axis < 3; ++axis) {
-        for (size_t i = 0; i < half; ++i) {
-            a[i] = blocks_[i][axis];
-            b[i] = blocks_[blocks_.size() - half + i][axis];
+        double mean = 0, slope_num = 0, slope_den = 0;
+        for (size_t i = 0; i < m; ++i)
+            mean += blocks_[i][axis];
+        mean /= static_cast<double>(m);
+        for (size_t i = 0; i < m; ++i) {
+            const double u = static_cast<double>(i) - centre;
+            slope_num += u * (blocks_[i][axis] - mean);
+            slope_den += u * u;
         }
-        const SeriesStatistics sa = series_statistics(a);
-        const SeriesStatistics sb = series_statistics(b);
+        const double slope = slope_den > 0 ? slope_num / slope_den : 0;
+        const auto residual
+            = [&](size_t i) { return blocks_[i][axis] - slope * (static_cast<double>(i) - centre); };
+        for (size_t i = 0; i < half; ++i) {
+            a[i] = residual(i);
+            b[i] = residual(m - half + i);
+        }
+        SeriesStatistics sa = series_statistics(a);
+        SeriesStatistics sb = series_statistics(b);
+        sa.mean = 0;
+        sb.mean = 0;
+        for (size_t i = 0; i < half; ++i) {
+            sa.mean += blocks_[i][axis];
+            sb.mean += blocks_[m - half + i][axis];
+        }
+        sa.mean /= static_cast<double>(half);
+        sb.mean /= static_cast<double>(half);
         drift[axis] = sb.mean - sa.mean;
         drift_var[axis] = sa.standard_error * sa.standard_error + sb.standard_error * sb.standard_error;
         if (std::abs(drift[axis]) > options_.drift_floor && drift_var[axis] > 0)

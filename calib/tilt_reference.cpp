@@ -47,8 +47,9 @@ Solution solve(ZeroMethod method, const std::vector<Vec3>& counts, const Coeffic
     if (method == ZeroMethod::kReversal) {
         // The base's normal in the device frame: a half turn about it maps one reading onto the
         // other, so it bisects them.
+        // More than 135 degrees apart is upside down: no bisector worth the name, whatever the limit.
         const Vec3 sum = dirs[0] + dirs[1];
-        if (!(sum.norm() > 1e-9))
+        if (!(sum.norm() > 1e-9) || dirs[0].dot(dirs[1]) < -std::sqrt(0.5))
             return s;
         zero = sum.normalized();
         s.apart_deg = angle_between_deg(dirs[0], dirs[1]);
@@ -133,8 +134,8 @@ Result<TiltReference> solve_reference(ZeroMethod method, std::vector<StillCaptur
     if (!s.valid)
         return Error(EINVAL,
             method == ZeroMethod::kReversal && counts[0].norm() > 0 && counts[1].norm() > 0
-                ? "the two placements read opposite directions: the device was turned upside down; place "
-                  "it the same way up both times"
+                ? "the two placements read nearly opposite directions: the device was turned upside down; "
+                  "place it the same way up both times"
                 : "a capture read no gravity (its counts are zero): check the sensor and capture again");
     if (method == ZeroMethod::kReversal && s.apart_deg > 2 * options.max_surface_tilt_deg) {
         char buf[400];

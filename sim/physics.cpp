@@ -295,8 +295,11 @@ Eigen::Vector3d placement_force(const Placement& p)
     // normal to what the board reads on a level surface.
     const Eigen::Vector3d mount_up = pose_attitude(p.mount_pitch_deg, p.mount_roll_deg);
     const Eigen::Vector3d axis = Eigen::Vector3d::UnitZ().cross(mount_up);
+    // Square (no rotation), or upside down (half a turn about y, as pose_attitude's pitch of 180).
     const Eigen::Matrix3d base_to_board = axis.norm() < 1e-15
-        ? Eigen::Matrix3d::Identity()
+        ? (mount_up.z() > 0
+                ? Eigen::Matrix3d::Identity()
+                : Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitY()).toRotationMatrix())
         : Eigen::AngleAxisd(std::atan2(axis.norm(), mount_up.z()), axis.normalized()).toRotationMatrix();
     return base_to_board * base_up;
 }

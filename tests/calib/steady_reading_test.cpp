@@ -207,9 +207,12 @@ TEST(SteadyTilt, TheMeanIsThatOfTheVectorAndStraightUpHasNoInclinationBias)
 
 TEST(SteadyTilt, ABumpOrACreepIsNotStill)
 {
+    // The daemon's options: a drift must pass a twentieth of the still threshold too, so that the
+    // part's own slow wander over a short window is not a move.
+    const StillOptions daemon_options { 0.5, 0.01, 5, 0.01 / 20, 1024 };
     // A knock: 0.05 g for 0.1 s in the middle of a 4 s window.
     {
-        SteadyAccumulator acc;
+        SteadyAccumulator acc(daemon_options);
         int64_t t = 0;
         int i = 0;
         for (auto g : daemon_samples(4, 11, 1, 1)) {
@@ -225,7 +228,7 @@ TEST(SteadyTilt, ABumpOrACreepIsNotStill)
     }
     // A creep of 0.2 degrees in pitch over 10 s: no window's scatter shows it, the halves' means do.
     {
-        SteadyAccumulator acc;
+        SteadyAccumulator acc(daemon_options);
         int64_t t = 0;
         const auto samples = daemon_samples(10, 12, 0.5, 0);
         for (size_t i = 0; i < samples.size(); ++i) {
@@ -240,7 +243,7 @@ TEST(SteadyTilt, ABumpOrACreepIsNotStill)
     // Noise alone: still, in all of 200 windows.
     int moved = 0;
     for (int k = 0; k < 200; ++k) {
-        SteadyAccumulator acc;
+        SteadyAccumulator acc(daemon_options);
         int64_t t = 0;
         for (const auto& g : daemon_samples(2, 300 + static_cast<uint64_t>(k), 0.5, 0.5)) {
             acc.add(g, t);
