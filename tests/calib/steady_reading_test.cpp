@@ -249,7 +249,10 @@ TEST(SteadyTilt, ABumpOrACreepIsNotStill)
             acc.add(g, t);
             t += 25'000'000;
         }
-        moved += acc.still().still ? 0 : 1;
+        const StillVerdict v = acc.still();
+        if (!v.still)
+            std::printf("noise window %d: %s\n", k, v.why.c_str());
+        moved += v.still ? 0 : 1;
     }
     EXPECT_EQ(moved, 0);
 }
