@@ -37,7 +37,7 @@ public:
     {
         return run(
             seconds,
-            [&](double t) {
+            [&](double t) -> Eigen::Vector3d {
                 return sim::placement_force(p) + Eigen::Vector3d(0.05 * std::sin(40 * t), 0, 0);
             },
             0.5);
