@@ -14,6 +14,8 @@
 #include <unistd.h>
 
 #include "calib/coefficients_file.h"
+#include "calib/physical_errors.h"
+#include "cli/alarm_text.h"
 #include "cli/client_session.h"
 #include "cli/daemon_wait.h"
 #include "cli/exit_codes.h"
@@ -137,7 +139,8 @@ int cmd_read(const ClientOptions& o)
     return rc;
 }
 
-int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
+// With `alarms`, the ALARM objects alone: each limit's state, then each raise and clear (COUNT of them).
+int cmd_watch(const ClientOptions& o, long count, double rate, bool raw, bool alarms)
 {
     Session s = open(o);
     if (!s.conn)
@@ -147,9 +150,11 @@ int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
     req.cmd = Request::Cmd::kWatch;
     req.raw = raw;
     req.rate_hz = rate > 0 ? rate : 0;
+    req.alarms = alarms;
+    req.samples = !alarms;
     if (auto st = s.conn->send(protocol::request_object(req)); !st)
         return report_io(st.error());
-    const bool live = !o.json && ::isatty(STDOUT_FILENO);
+    const bool live = !o.json && !alarms && ::isatty(STDOUT_FILENO);
     // A sample is due every period of the rate asked for (the daemon's rate, at least 1 Hz, for 0):
     // silence for three periods beyond the usual reply margin is asked about with `status`, and only a
     // daemon that does not answer that either ends the watch. A daemon that answers is alive (the
@@ -158,8 +163,9 @@ int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
     const int wait_ms = static_cast<int>(std::min(kReplyTimeoutMs + 3000.0 * period_s, 3.0 * 86400e3));
     PatientWait wait(*s.conn, wait_ms);
     bool told_silence = false;
+    // Alarms come when a limit is passed, perhaps never: silence asks only whether the daemon lives.
     const auto on_silence = [&](const json& status) -> Status {
-        if (!told_silence) {
+        if (!told_silence && !alarms) {
             const std::string state = status["sensor"].value("state", std::string("unknown"));
             std::fprintf(stderr, "%saccelctl: no sample for %.0f s; acceld answers, the sensor is %s\n",
                 live ? "\n" : "", wait_ms / 1000.0, state.c_str());
@@ -181,6 +187,16 @@ int cmd_watch(const ClientOptions& o, long count, double rate, bool raw)
         const std::string cls = j->value("class", "");
         if (cls == "ERROR")
             return report_error(*j, o, s.conn->last_line());
+        if (cls == "WATCH" && alarms && j->contains("alarms") && (*j)["alarms"].empty()) {
+            std::fprintf(stderr, "accelctl: acceld has no tilt alarm limit ([alarm] in acceld.toml)\n");
+            return kExitUnavailable;
+        }
+        if (cls == "ALARM") {
+            seen += j->value("change", false) ? 1 : 0;
+            std::printf("%s\n", o.json ? s.conn->last_line().c_str() : alarm_text(*j).c_str());
+            std::fflush(stdout);
+            continue;
+        }
         if (cls != "SAMPLE")
             continue;
         told_silence = false;
@@ -254,13 +270,28 @@ int cmd_status(const ClientOptions& o)
     const json& cnt = sen["counters"];
     std::printf("acceld %s, up %.0f s\n", s.value("release", "?").c_str(), num(s, "uptime"));
     std::printf("sensor:      %s, %s\n", sen.value("state", "?").c_str(), sen.value("source", "").c_str());
-    std::printf("rate:        %s (device %s, %g samples averaged), +-%d g %s, %g LSB/g\n",
-        hz(sen, "rate_hz").c_str(), hz(sen, "native_hz").c_str(), num(sen, "averaging"),
-        sen.value("range_g", 0), sen.value("full_resolution", false) ? "full resolution" : "10-bit",
-        num(sen, "lsb_per_g"));
-    std::printf("device:      DEVID %s, interrupt %s\n",
-        sen["devid"].is_string() ? sen["devid"].get<std::string>().c_str() : "unknown",
-        sen.value("interrupt", "").c_str());
+    if (sen.value("backend", "") == "iio") {
+        // Read through the kernel's driver: the mode, the rate asked and reached, what the driver took.
+        std::printf(
+            "rate:        %s asked, %s reached (%s, %g samples averaged at %s), %g LSB/g (scale %s)\n",
+            hz(sen, "rate_hz").c_str(), hz(sen, "achieved_hz").c_str(), sen.value("mode", "?").c_str(),
+            num(sen, "averaging"), hz(sen, "native_hz").c_str(), num(sen, "lsb_per_g"),
+            sen.value("scale", "?").c_str());
+        std::printf("device:      sampling_frequency %s, timestamps %s%s%s\n",
+            hz(sen, "sampling_frequency").c_str(), sen.value("timestamps", "").c_str(),
+            sen.value("sampling_frequency_note", "").empty() ? "" : "; ",
+            sen.value("sampling_frequency_note", "").c_str());
+        if (!sen.value("mode_note", "").empty())
+            std::printf("mode:        %s\n", sen.value("mode_note", "").c_str());
+    } else {
+        std::printf("rate:        %s (device %s, %g samples averaged), +-%d g %s, %g LSB/g\n",
+            hz(sen, "rate_hz").c_str(), hz(sen, "native_hz").c_str(), num(sen, "averaging"),
+            sen.value("range_g", 0), sen.value("full_resolution", false) ? "full resolution" : "10-bit",
+            num(sen, "lsb_per_g"));
+        std::printf("device:      DEVID %s, interrupt %s\n",
+            sen["devid"].is_string() ? sen["devid"].get<std::string>().c_str() : "unknown",
+            sen.value("interrupt", "").c_str());
+    }
     const json& cal = s["calibration"];
     if (cal.value("calibrated", false)) {
         std::printf("calibration: %s, made %s, residual %.4f g, %d poses\n", cal.value("method", "?").c_str(),
@@ -279,15 +310,22 @@ int cmd_status(const ClientOptions& o)
         "samples:     %llu published, %llu lost on the device, %llu gaps, %llu missed by the daemon\n",
         cnt.value("samples", 0ull), cnt.value("lost_device_samples", 0ull), cnt.value("gaps", 0ull),
         s["counters"].value("missed_by_daemon", 0ull));
-    std::printf("errors:      %llu I2C errors (%llu retries, %llu failures), %llu overruns, %llu re-inits\n",
-        cnt.value("i2c_errors", 0ull), cnt.value("i2c_retries", 0ull), cnt.value("i2c_failures", 0ull),
-        cnt.value("overruns", 0ull), cnt.value("reinits", 0ull));
+    if (sen.value("backend", "") == "iio")
+        std::printf("errors:      %llu read errors, %llu polls late, %llu re-inits\n",
+            cnt.value("read_errors", 0ull), cnt.value("missed_polls", 0ull), cnt.value("reinits", 0ull));
+    else
+        std::printf(
+            "errors:      %llu I2C errors (%llu retries, %llu failures), %llu overruns, %llu re-inits\n",
+            cnt.value("i2c_errors", 0ull), cnt.value("i2c_retries", 0ull), cnt.value("i2c_failures", 0ull),
+            cnt.value("overruns", 0ull), cnt.value("reinits", 0ull));
     std::printf("clients lost %llu messages for reading too slowly; %llu bad requests\n",
         s["counters"].value("dropped_messages", 0ull), s["counters"].value("bad_requests", 0ull));
     if (!sen.value("last_error", "").empty())
         std::printf("last error:  %s\n", sen.value("last_error", "").c_str());
     if (s["session"].value("running", false))
         std::printf("a calibration is running\n");
+    for (const std::string& line : alarm_status_lines(s))
+        std::printf("%s\n", line.c_str());
     return kExitOk;
 }
 
@@ -450,16 +488,7 @@ int cmd_calibrate(
                 j->value("applied", false) ? "applied" : "computed (dry run, not applied)",
                 fit.value("method", "?").c_str(), fit.value("poses", 0), num(fit, "mag_std_before_g"),
                 num(fit, "mag_std_after_g"), num(fit, "rms_g"));
-            if (fit.contains("standard_errors")) {
-                std::printf("standard errors (condition %.3g):", num(fit, "condition"));
-                for (const auto& [name, value] : fit["standard_errors"].items())
-                    std::printf(" %s %.3g", name.c_str(), value.get<double>());
-                const json states = fit.value("parameter_states", json::object());
-                for (const auto& [name, state] : states.items())
-                    if (state != "fitted")
-                        std::printf(" %s %s", name.c_str(), state.get<std::string>().c_str());
-                std::printf("\n");
-            }
+            std::printf("%s", calib::describe_standard_errors(fit).c_str());
             if (!j->value("path", "").empty())
                 std::printf("Saved to %s\n", j->value("path", "").c_str());
             if (fit.contains("warnings")) {
@@ -480,9 +509,13 @@ void print_calibration(const json& c)
     std::printf("calibration %s, method %s, made %s\n", c.value("path", "").c_str(),
         c.value("method", "?").c_str(), c.value("created", "?").c_str());
     const json& s = c["sensor"];
-    std::printf("sensor: %s at %s, DEVID %s, +-%d g %s\n", s.value("bus", "?").c_str(),
-        s.value("address", "?").c_str(), s.value("devid", "?").c_str(), s.value("range_g", 0),
-        s.value("full_resolution", false) ? "full resolution" : "10-bit");
+    if (s.contains("iio_name"))
+        std::printf("sensor: %s through its kernel driver (iio) on %s, in_accel_scale %s\n",
+            s.value("iio_name", "?").c_str(), s.value("bus", "?").c_str(), s.value("iio_scale", "?").c_str());
+    else
+        std::printf("sensor: %s at %s, DEVID %s, +-%d g %s\n", s.value("bus", "?").c_str(),
+            s.value("address", "?").c_str(), s.value("devid", "?").c_str(), s.value("range_g", 0),
+            s.value("full_resolution", false) ? "full resolution" : "10-bit");
     std::printf("residual %.4f g over %d samples in %d poses\n", num(c, "residual_g"), c.value("samples", 0),
         c.value("poses", 0));
     std::printf("g = K (h - b), h in counts:\n");
@@ -490,6 +523,7 @@ void print_calibration(const json& c)
         std::printf("  K[%zu] = %+.6e %+.6e %+.6e    b[%zu] = %+.3f\n", r, c["matrix"][r][0].get<double>(),
             c["matrix"][r][1].get<double>(), c["matrix"][r][2].get<double>(), r, c["bias"][r].get<double>());
     }
+    std::printf("%s", calib::describe_standard_errors(c).c_str());
 }
 
 int cmd_calibration(const ClientOptions& o, const std::string& action, const std::string& file)
@@ -520,8 +554,13 @@ int cmd_calibration(const ClientOptions& o, const std::string& action, const std
         calib::CoefficientsFile f;
         const json& s = c.at("sensor");
         f.sensor.bus = s.at("bus").get<std::string>();
-        f.sensor.address = std::stoi(s.at("address").get<std::string>(), nullptr, 16);
-        f.sensor.devid = std::stoi(s.at("devid").get<std::string>(), nullptr, 16);
+        // Null where unknown: a device read through its kernel driver, with its IIO name and scale.
+        f.sensor.address
+            = s.at("address").is_null() ? -1 : std::stoi(s.at("address").get<std::string>(), nullptr, 16);
+        f.sensor.devid
+            = s.at("devid").is_null() ? -1 : std::stoi(s.at("devid").get<std::string>(), nullptr, 16);
+        f.sensor.iio_name = s.value("iio_name", "");
+        f.sensor.iio_scale = s.value("iio_scale", "");
         f.sensor.range_g = s.at("range_g").get<int>();
         f.sensor.full_resolution = s.at("full_resolution").get<bool>();
         f.sensor.lsb_per_g = s.at("lsb_per_g").get<double>();
@@ -576,12 +615,24 @@ void add_client_commands(CLI::App& app, ClientOptions& o, int& exit_code)
     auto count = std::make_shared<long>(0);
     auto rate = std::make_shared<double>(0);
     auto raw = std::make_shared<bool>(false);
-    watch->add_option("-n,--count", *count, "stop after COUNT samples")
+    auto alarms = std::make_shared<bool>(false);
+    watch
+        ->add_option(
+            "-n,--count", *count, "stop after COUNT samples (with --alarms: COUNT raises and clears)")
         ->check(whole_number_in(0, std::numeric_limits<long>::max()));
     watch->add_option("--rate", *rate, "decimate to HZ samples per second")->check(number_in(0, 3200));
     watch->add_flag("--raw", *raw, "uncalibrated g (raw counts / LSB per g)");
-    watch->add_flag("--json", o.json, "print the SAMPLE objects");
-    watch->callback([&o, &exit_code, count, rate, raw] { exit_code = cmd_watch(o, *count, *rate, *raw); });
+    watch->add_flag("--alarms", *alarms,
+        "the tilt alarms instead of samples: each limit's state, then each raise and clear");
+    watch->add_flag("--json", o.json, "print the SAMPLE (or ALARM) objects");
+    watch->callback([&o, &exit_code, count, rate, raw, alarms] {
+        if (*alarms && (*rate > 0 || *raw)) {
+            std::fprintf(stderr, "accelctl: --alarms prints no samples: it takes neither --rate nor --raw\n");
+            exit_code = kExitUsage;
+            return;
+        }
+        exit_code = cmd_watch(o, *count, *rate, *raw, *alarms);
+    });
 
     auto* status = app.add_subcommand("status", "sensor state, configuration, counters and calibration");
     status->add_flag("--json", o.json, "print the STATUS object");

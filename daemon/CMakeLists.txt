@@ -6,10 +6,12 @@ set(daemon_sources
     calibration_controller.cpp
     calibration_session.cpp
     calibration_store.cpp
+    adxl345_backend.cpp
     client_table.cpp
     config.cpp
     fanout.cpp
     health_watch.cpp
+    iio_backend.cpp
     level_controller.cpp
     level_session.cpp
     level_store.cpp
@@ -19,7 +21,8 @@ set(daemon_sources
     sensor_source.cpp
     server.cpp
     service_status.cpp
-    steady_reads.cpp)
+    steady_reads.cpp
+    tilt_alarms.cpp)
 add_library(acceld_daemon STATIC ${daemon_sources})
 target_compile_definitions(acceld_daemon PUBLIC ACCELD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(acceld_daemon PUBLIC acceld_common acceld_protocol acceld_driver acceld_sim acceld_calib

@@ -72,7 +72,7 @@ int main(int argc, char** argv)
     bool show_version = false;
     app.add_option("--config", config_path, "configuration file")->capture_default_str();
     app.add_option("--simulate", simulate,
-           "run on the simulated ADXL345; SCENARIO is level (default), poses, sweep or tumble")
+           "run on the simulated ADXL345; SCENARIO is level (default), poses, sweep, tumble or tilt")
         ->expected(0, 1)
         ->default_str("level");
     app.add_option(
@@ -140,10 +140,12 @@ int main(int argc, char** argv)
     pthread_sigmask(SIG_BLOCK, &mask, nullptr);
     std::signal(SIGPIPE, SIG_IGN);
 
-    // The one place that chooses the real sensor or the simulated one; nothing below asks again.
-    auto source = !replay.empty() ? replayed_sensor(config, replay)
-        : !simulate.empty()       ? simulated_sensor(config, simulate)
-                                  : real_sensor(config);
+    // The one place that chooses the sensor: simulated, or real through i2c-dev or its IIO device;
+    // nothing below asks again.
+    auto source = !replay.empty()                          ? replayed_sensor(config, replay)
+        : !simulate.empty()                                ? simulated_sensor(config, simulate)
+        : config.sensor.backend == SensorBackendKind::kIio ? iio_sensor(config)
+                                                           : real_sensor(config);
     if (!source) {
         log::error(source.error().message());
         return source.error().code() == ENOENT ? kExitUnavailable : kExitConfig;

@@ -6,16 +6,27 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <Eigen/Core>
 
+#include "calib/tilt_alarm.h"
 #include "common/status.h"
 
 namespace acceld::daemon {
 
 enum class LogLevel { kError = 3, kWarning = 4, kNotice = 5, kInfo = 6, kDebug = 7 };
 
+// How the daemon reads the sensor: the ADXL345's registers through /dev/i2c-N, or any accelerometer the
+// kernel drives, through its Industrial I/O device (docs/IIO.md).
+enum class SensorBackendKind { kI2cDev, kIio };
+std::string_view sensor_backend_name(SensorBackendKind kind); // "i2c-dev", "iio"
+Result<SensorBackendKind> parse_sensor_backend(std::string_view name);
+
 struct SensorConfig {
+    SensorBackendKind backend = SensorBackendKind::kI2cDev;
+    // backend "iio": the device by its IIO name ("adxl345"), "iio:deviceN", or its sysfs directory.
+    std::string iio_device;
     std::string bus = "/dev/i2c-1";
     uint8_t address = 0x53;
     int range_g = 2;
@@ -89,6 +100,15 @@ struct LevelConfig {
     double max_surface_tilt_deg = 5;
 };
 
+// [alarm]: tilt limits on the angles SAMPLE reports (calib/tilt_alarm.h, docs/LEVEL.md).
+struct AlarmConfig {
+    // In the file's order: pitch_min, pitch_max, roll_min, roll_max, inclination_max; those set.
+    std::vector<calib::TiltLimit> limits;
+    double hysteresis_deg = 0.5;
+    double hold_s = 2.0;
+    double clear_hold_s = 2.0; // hold_s when not set
+};
+
 struct Config {
     SensorConfig sensor;
     InterruptConfig interrupt;
@@ -96,6 +116,7 @@ struct Config {
     CalibrationConfig calibration;
     SimulationConfig simulation;
     LevelConfig level;
+    AlarmConfig alarm;
     std::string state_dir = "/var/lib/acceld";
     LogLevel log_level = LogLevel::kInfo;
 };

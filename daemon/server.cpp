@@ -26,6 +26,7 @@
 #include "daemon/log.h"
 #include "daemon/service_status.h"
 #include "daemon/steady_reads.h"
+#include "daemon/tilt_alarms.h"
 #include "protocol/protocol.h"
 #include "protocol/replies.h"
 
@@ -87,6 +88,7 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
     LevelController leveling;
     Fanout fanout;
     SteadyReads steady; // read with average_s
+    TiltAlarms alarms;
     ServiceStatus status;
 
     Impl(const Config& c, SensorRuntime& s, CalibrationStore& st)
@@ -100,7 +102,8 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
         , leveling(c, s, st, level, *this)
         , fanout(c, s, st, level, health, clients, *this)
         , steady(c, fanout, level, *this)
-        , status(c, s, st, health, calibration, clients, fanout, requests)
+        , alarms(c, st, fanout, clients)
+        , status(c, s, st, health, calibration, clients, fanout, alarms, requests)
     {
     }
 
@@ -274,7 +277,8 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
         calibration.on_sample(s);
         leveling.on_sample(s);
         steady.on_sample(s);
-        if (health.on_sample(s, store.active()))
+        const bool health_changed = health.on_sample(s, store.active());
+        if (alarms.on_sample(s) || health_changed)
             status.update_line(false);
     }
 
@@ -317,8 +321,13 @@ struct Server::Impl final : CalibrationClients, ClientEvents, SampleObserver {
         switch (r.cmd) {
         case Request::Cmd::kRead:
             return r.average_s > 0 ? start_steady_read(c, r.average_s) : do_read(c);
-        case Request::Cmd::kWatch:
-            return clients.send_control(c, fanout.start_watch(c, r));
+        case Request::Cmd::kWatch: {
+            bool started = false;
+            clients.send_control(c, fanout.start_watch(c, r, started));
+            if (started && c.alarms)
+                alarms.send_states(c);
+            return;
+        }
         case Request::Cmd::kUnwatch:
             fanout.stop_watch(c);
             return clients.send_control(c, to_line(protocol::unwatch_object()));

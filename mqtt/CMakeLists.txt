@@ -6,12 +6,14 @@
 pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto>=2.0)
 add_library(acceld_mqtt STATIC
   acceld_link.cpp
+  alarm_payload.cpp
   bridge.cpp
   bridge_config.cpp
   fleet_command.cpp
   fleet_view.cpp
   mqtt_client.cpp
-  payloads.cpp)
+  payloads.cpp
+  text.cpp)
 target_compile_definitions(acceld_mqtt PRIVATE ACCELD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(acceld_mqtt PUBLIC acceld_common PkgConfig::MOSQUITTO nlohmann_json::nlohmann_json
                       tomlplusplus::tomlplusplus CLI11::CLI11)

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mqtt/acceld_link.h"
+#include "mqtt/alarm_payload.h"
 #include "mqtt/backoff.h"
 #include "mqtt/bridge_config.h"
 #include "mqtt/mqtt_client.h"
@@ -36,6 +37,8 @@ struct BridgeCounters {
     uint64_t broker_disconnects = 0;
     uint64_t acceld_connects = 0;
     uint64_t acceld_disconnects = 0;
+    uint64_t alarms = 0; // ALARM objects read from acceld
+    uint64_t bad_alarms = 0; // ALARMs (or WATCH limit lists) of the wrong shape, skipped
 };
 
 class Bridge {
@@ -63,15 +66,18 @@ private:
     void connect_acceld(double now);
     void acceld_lost(const std::string& why, double now);
     void handle_object(const nlohmann::json& j, double now);
+    void check_readings(double now);
     void handle_sample(const nlohmann::json& j, double now);
     void handle_status(const nlohmann::json& j);
     void enqueue_tilt(nlohmann::json payload);
     void drain();
     void publish_retained(const std::string& topic, const std::string& payload);
     void publish_availability(bool force);
+    void publish_alarm();
     void publish_status();
     nlohmann::json status_payload() const;
     bool fatal_loop_error(int rc);
+    std::string loop_error(int rc) const;
     void shutdown();
     void log(Priority p, const std::string& m) const;
     void notify(const std::string& s) const;
@@ -85,6 +91,8 @@ private:
     Backoff broker_backoff_;
     Backoff acceld_backoff_;
     TiltAccumulator accumulator_;
+    AlarmBoard alarms_;
+    std::string alarm_sent_; // the <prefix>/alarm payload the broker holds ("" after a new connection)
     RateGate gate_;
     BridgeCounters counters_;
 
@@ -93,8 +101,11 @@ private:
     double broker_attempt_started_ = 0;
     double next_acceld_attempt_ = 0;
     bool acceld_up_ = false;
+    bool readings_flowing_ = false; // samples arrived within the last few seconds
+    double last_sample_at_ = 0;
+    double connected_at_ = 0;
+    int quick_losses_ = 0; // broker connections lost in a row before outliving the longest delay
     int outstanding_ = 0; // handed to libmosquitto, not yet written (QoS 0) or acknowledged (QoS 1)
-    std::string last_tls_error_;
     int exit_code_ = -1;
 
     std::string availability_sent_;

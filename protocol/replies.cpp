@@ -18,12 +18,26 @@ std::string hex(int v)
     return buf;
 }
 
+// The sensor a file belongs to: address and DEVID in hex, null where unknown (a device read through its
+// kernel driver), which also gives its IIO name and scale.
+json sensor_fields(const calib::SensorIdentity& s)
+{
+    json j = { { "bus", s.bus }, { "address", s.address >= 0 ? json(hex(s.address)) : json(nullptr) },
+        { "devid", s.devid >= 0 ? json(hex(s.devid)) : json(nullptr) }, { "range_g", s.range_g },
+        { "full_resolution", s.full_resolution }, { "lsb_per_g", s.lsb_per_g } };
+    if (!s.iio_name.empty()) {
+        j["iio_name"] = s.iio_name;
+        j["iio_scale"] = s.iio_scale;
+    }
+    return j;
+}
+
 // The coefficient file's fields as CALIBRATION carries them (addresses and DEVID in hex).
 json file_fields(const calib::CoefficientsFile& f)
 {
     const auto& K = f.coefficients.K;
     const auto& b = f.coefficients.b;
-    return {
+    json j = {
         { "method", f.method },
         { "created", f.created },
         { "residual_g", f.residual_g },
@@ -33,11 +47,11 @@ json file_fields(const calib::CoefficientsFile& f)
         { "matrix",
             { { K(0, 0), K(0, 1), K(0, 2) }, { K(1, 0), K(1, 1), K(1, 2) }, { K(2, 0), K(2, 1), K(2, 2) } } },
         { "bias", { b.x(), b.y(), b.z() } },
-        { "sensor",
-            { { "bus", f.sensor.bus }, { "address", hex(f.sensor.address) }, { "devid", hex(f.sensor.devid) },
-                { "range_g", f.sensor.range_g }, { "full_resolution", f.sensor.full_resolution },
-                { "lsb_per_g", f.sensor.lsb_per_g } } },
+        { "sensor", sensor_fields(f.sensor) },
     };
+    if (!f.standard_errors.empty())
+        j["standard_errors_physical"] = calib::physical_errors_json(f.standard_errors);
+    return j;
 }
 
 // Name -> value for the parameters that have one (as accelctl fit --json writes them).
@@ -65,6 +79,7 @@ void add_parameter_errors(json& j, const calib::CalibrationResult& fit)
     }
     j["standard_errors"] = se;
     j["parameter_states"] = states;
+    j["standard_errors_physical"] = calib::physical_errors_json(calib::physical_standard_errors(fit));
 }
 
 namespace {
@@ -98,6 +113,47 @@ json watch_object(const NativeWatch& n)
 json unwatch_object()
 {
     return { { "class", "WATCH" }, { "enable", false } };
+}
+
+void add_watch_alarms(json& watch, const std::vector<std::string>& limits)
+{
+    watch["alarms"] = limits;
+}
+
+json alarm_watch_object(const std::vector<std::string>& limits)
+{
+    return { { "class", "WATCH" }, { "enable", true }, { "samples", false }, { "alarms", limits } };
+}
+
+namespace {
+
+double rounded_to(double v, double scale)
+{
+    return std::round(v * scale) / scale;
+}
+
+// A limit's fields as ALARM and STATUS "alarms" both give them.
+json alarm_fields(const AlarmReport& a)
+{
+    json j = { { "limit", calib::limit_name(a.limit) }, { "angle", calib::tilt_angle_name(a.limit.angle) },
+        { "threshold", a.limit.threshold_deg }, { "state", calib::alarm_state_name(a.state) } };
+    if (a.state != calib::AlarmState::kUnknown) {
+        j["seq"] = a.seq;
+        j["time"] = rounded_to(a.unix_s, 1e6);
+        j["mono"] = rounded_to(a.mono_s, 1e6);
+        j["value"] = rounded_to(a.value_deg, 1e3);
+    }
+    return j;
+}
+
+} // namespace
+
+json alarm_object(const AlarmReport& a)
+{
+    json j = alarm_fields(a);
+    j["class"] = "ALARM";
+    j["change"] = a.change;
+    return j;
 }
 
 json fault_object(const std::string& fault, int count, std::optional<DriftFault> drift)
@@ -246,6 +302,18 @@ json status_object(const StatusReport& s)
                                                   : "root only (no group named " + s.admin_group + ")";
     json admin = { { "group", s.admin_group }, { "group_exists", s.admin_group_exists }, { "who", who },
         { "reserved_slots", s.admin_reserve } };
+    json alarms = { { "hysteresis_deg", s.alarms.hysteresis_deg }, { "hold_s", s.alarms.hold_s },
+        { "clear_hold_s", s.alarms.clear_hold_s }, { "raised", json::array() }, { "limits", json::array() } };
+    for (const AlarmLimitStatus& l : s.alarms.limits) {
+        json one = alarm_fields(l.report);
+        one["clear_at"] = l.clear_deg;
+        one["pending_s"] = rounded_to(l.pending_s, 1e3);
+        one["raises"] = l.raises;
+        one["clears"] = l.clears;
+        if (l.report.state == calib::AlarmState::kRaised)
+            alarms["raised"].push_back(one["limit"]);
+        alarms["limits"].push_back(std::move(one));
+    }
     return {
         { "class", "STATUS" },
         { "release", ACCELD_VERSION },
@@ -255,10 +323,10 @@ json status_object(const StatusReport& s)
         { "sensor", s.sensor },
         { "clients",
             { { "connected", s.clients_connected }, { "watching", s.clients_watching },
-                { "native_watching", s.clients_native }, { "max_native", s.max_native_watchers },
-                { "max", s.max_clients }, { "accepted", s.clients_accepted },
-                { "refused", s.clients_refused }, { "idle_closed", s.clients_idle_closed },
-                { "accept_failures", s.accept_failures } } },
+                { "native_watching", s.clients_native }, { "alarm_watching", s.clients_alarms },
+                { "max_native", s.max_native_watchers }, { "max", s.max_clients },
+                { "accepted", s.clients_accepted }, { "refused", s.clients_refused },
+                { "idle_closed", s.clients_idle_closed }, { "accept_failures", s.accept_failures } } },
         { "admin", admin },
         { "counters",
             { { "published", s.published }, { "missed_by_daemon", s.missed_by_daemon },
@@ -268,9 +336,10 @@ json status_object(const StatusReport& s)
         { "calibration", calibration },
         { "level", level },
         { "session", session },
+        { "alarms", alarms },
         { "config",
-            { { "bus", s.bus }, { "address", s.sensor.value("address", "") }, { "range_g", s.range_g },
-                { "full_resolution", s.full_resolution }, { "rate_hz", s.rate_hz },
+            { { "bus", s.bus }, { "address", s.sensor.contains("address") ? s.sensor["address"] : json("") },
+                { "range_g", s.range_g }, { "full_resolution", s.full_resolution }, { "rate_hz", s.rate_hz },
                 { "mount_matrix", s.mount_matrix }, { "gravity", s.gravity }, { "socket", s.socket },
                 { "state_dir", s.state_dir }, { "max_clients", s.max_clients },
                 { "idle_timeout_s", s.idle_timeout_s }, { "client_queue_bytes", s.client_queue_bytes } } },

@@ -21,6 +21,25 @@ The daemon reads the file when it starts: after a change, *systemctl restart acc
 
 # [sensor]
 
+*backend* = "i2c-dev"
+	How the sensor is read. "i2c-dev": acceld drives the ADXL345 itself through _/dev/i2c-N_ (its
+	FIFO, interrupt and register checks); the part must be free of any kernel driver. "iio": any
+	accelerometer a kernel driver owns (adxl345, mma8452, bmc150, lis3dh and others), through its
+	Industrial I/O device, by polling its raw attributes on a timer or, where it has a buffer and a
+	trigger, reading its buffer with the kernel's timestamps; *bus*, *address*, *range_g*,
+	*full_resolution* and *[interrupt]* are then not used. When a kernel driver owns the part, the
+	i2c-dev backend's error says so and gives the two lines for "iio". See _IIO.md_ in
+	_/usr/share/doc/acceld/_.
+
+*iio_device* = ""
+	With backend "iio", the device: its IIO name ("adxl345", as in
+	_/sys/bus/iio/devices/iio:device\*/name_), "iio:deviceN", or its sysfs directory. Required with
+	"iio". A device not found is reported as absent, naming the accelerometers found, and looked for
+	again every half second. The device's rate (*sampling_frequency*) is set from *rate_hz* by the
+	rule below, from the rates the driver lists; *accelctl status* gives the value in force and the
+	reason when the driver refused it. A calibration belongs to the device's IIO name, bus, address
+	and scale (*in_accel_scale*).
+
 *bus* = "/dev/i2c-1"
 	The I2C bus the ADXL345 is on. A bus or sensor missing at start is reported as absent in
 	*accelctl status* and probed again every half second; the daemon keeps serving.
@@ -36,7 +55,10 @@ The daemon reads the file when it starts: after a change, *systemctl restart acc
 
 *rate_hz* = 40
 	Output samples per second, 1 to 3200. The device runs at a native rate that is a multiple of it,
-	and the daemon averages blocks of device samples (40 Hz: 200 Hz, 5 samples averaged).
+	and the daemon averages blocks of device samples (40 Hz: 200 Hz, 5 samples averaged). With
+	backend "iio" the same rule picks the device's rate from the driver's list (the smallest listed
+	N x *rate_hz*, N up to 8, else the smallest listed rate of at least twice *rate_hz*, else the
+	fastest), and sysfs polling averages as many polls as the device makes samples in an output period.
 
 *ring_capacity* = 4096
 	Samples kept between the sampler and the clients (64 to 4194304).
@@ -182,6 +204,37 @@ The zero reference (*accelctl level zero*; see *docs/LEVEL.md*).
 	The reversal refuses a second placement more than twice this far from the first (degrees, 0 to
 	45): the device was flipped, tipped onto another face, or moved to another surface.
 
+# [alarm]
+
+Tilt alarms on the angles every SAMPLE reports (relative to the zero reference when one applies). No limit
+is set by default; set the ones to watch. A limit is raised once its angle has been beyond it, every
+sample, for *hold_s*, and cleared once the angle has been back inside it by *hysteresis_deg*, every
+sample, for *clear_hold_s*. A gap in the samples, a saturated sample and a new calibration end the holds
+in progress and keep the states. *accelctl watch --alarms* prints each change, *accelctl status* each
+limit's state; each change is logged once. See docs/LEVEL.md.
+
+*pitch_min*, *pitch_max* (unset)
+	Raised while the pitch is below *pitch_min* / above *pitch_max* (degrees, each between -90 and
+	90; *pitch_min* below *pitch_max*).
+
+*roll_min*, *roll_max* (unset)
+	The same for the roll (degrees, each between -180 and 180).
+
+*inclination_max* (unset)
+	Raised while the inclination, the z axis' angle from vertical in any direction, is above it
+	(degrees, 0 to 180).
+
+*hysteresis_deg* = 0.5
+	How far back inside a raised limit the angle must come before it clears (degrees, 0 to 10). A
+	limit must leave room to clear inside its angle's range.
+
+*hold_s* = 2.0
+	Seconds beyond a limit, every sample, before it is raised (0 to 3600; 0: at the first sample
+	beyond).
+
+*clear_hold_s* = *hold_s*
+	Seconds back inside by the hysteresis, every sample, before a raised limit clears (0 to 3600).
+
 # EXAMPLES
 
 A Raspberry Pi 4 with the sensor at 0x53 on bus 1 and INT1 wired to GPIO17:
@@ -196,6 +249,14 @@ rate_hz = 100
 chip = "pinctrl-bcm2711"
 line = "GPIO17"
 pin = 1
+```
+
+A cabinet that must not lean more than 5 degrees, seen for 10 s before it is raised:
+
+```
+[alarm]
+inclination_max = 5.0
+hold_s = 10.0
 ```
 
 A board mounted upside down (x and z reversed) that only group *wheel* may calibrate:

@@ -8,13 +8,16 @@ add_executable(daemon_tests
   config_test.cpp
   end_to_end_test.cpp
   health_test.cpp
+  iio_backend_test.cpp
+  iio_end_to_end_test.cpp
   level_end_to_end_test.cpp
   level_test.cpp
   native_watch_test.cpp
   noise_command_test.cpp
   protocol_test.cpp
   sensor_runtime_test.cpp
-  test_daemon.cpp)
+  test_daemon.cpp
+  tilt_alarms_test.cpp)
 target_link_libraries(daemon_tests PRIVATE acceld_daemon GTest::gtest_main)
 target_compile_definitions(daemon_tests PRIVATE
   ACCELD_BINARY="$<TARGET_FILE:acceld>"

@@ -2,6 +2,8 @@
 // Configuration parsing: defaults, every key, and errors that name the key and the line.
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -15,6 +17,8 @@ TEST(Config, EmptyTextGivesTheDefaults)
 {
     auto c = parse_config("", "acceld.toml");
     ASSERT_TRUE(c.ok()) << c.error().message();
+    EXPECT_EQ(c->sensor.backend, SensorBackendKind::kI2cDev);
+    EXPECT_EQ(c->sensor.iio_device, "");
     EXPECT_EQ(c->sensor.bus, "/dev/i2c-1");
     EXPECT_EQ(c->sensor.address, 0x53);
     EXPECT_EQ(c->sensor.rate_hz, 40);
@@ -62,6 +66,15 @@ method = "pso"
 [simulation]
 seed = 7
 move_s = 0.5
+[alarm]
+inclination_max = 12.5
+pitch_max = 5
+pitch_min = -4
+roll_max = 3
+roll_min = -3
+hysteresis_deg = 1
+hold_s = 0.5
+clear_hold_s = 10
 )",
         "acceld.toml");
     ASSERT_TRUE(c.ok()) << c.error().message();
@@ -86,6 +99,34 @@ move_s = 0.5
     EXPECT_DOUBLE_EQ(c->calibration.capture_s, 3.0);
     EXPECT_EQ(c->calibration.method, "pso");
     EXPECT_EQ(c->simulation.seed, 7u);
+    // The limits in the file's order of keys, whatever the order in the text.
+    ASSERT_EQ(c->alarm.limits.size(), 5u);
+    std::vector<std::string> names;
+    for (const auto& l : c->alarm.limits)
+        names.push_back(calib::limit_name(l));
+    EXPECT_EQ(names,
+        (std::vector<std::string> { "pitch_min", "pitch_max", "roll_min", "roll_max", "inclination_max" }));
+    EXPECT_DOUBLE_EQ(c->alarm.limits[0].threshold_deg, -4.0);
+    EXPECT_EQ(c->alarm.limits[0].bound, calib::LimitBound::kMin);
+    EXPECT_DOUBLE_EQ(c->alarm.limits[4].threshold_deg, 12.5);
+    EXPECT_EQ(c->alarm.limits[4].angle, calib::TiltAngle::kInclination);
+    EXPECT_DOUBLE_EQ(c->alarm.hysteresis_deg, 1.0);
+    EXPECT_DOUBLE_EQ(c->alarm.hold_s, 0.5);
+    EXPECT_DOUBLE_EQ(c->alarm.clear_hold_s, 10.0);
+}
+
+TEST(Config, NoAlarmLimitByDefaultAndTheClearTimeFollowsTheHold)
+{
+    auto none = parse_config("", "acceld.toml");
+    ASSERT_TRUE(none.ok());
+    EXPECT_TRUE(none->alarm.limits.empty());
+    EXPECT_DOUBLE_EQ(none->alarm.hysteresis_deg, 0.5);
+    EXPECT_DOUBLE_EQ(none->alarm.hold_s, 2.0);
+    EXPECT_DOUBLE_EQ(none->alarm.clear_hold_s, 2.0);
+    auto c = parse_config("[alarm]\ninclination_max = 10\nhold_s = 7\n", "acceld.toml");
+    ASSERT_TRUE(c.ok()) << c.error().message();
+    ASSERT_EQ(c->alarm.limits.size(), 1u);
+    EXPECT_DOUBLE_EQ(c->alarm.clear_hold_s, 7.0);
 }
 
 struct BadCase {
@@ -134,6 +175,11 @@ INSTANTIATE_TEST_SUITE_P(All, ConfigErrors,
         BadCase { "[calibration]\nmethod = \"bogus\"\n",
             "acceld.toml:2: calibration.method: \"bogus\" is not a method (auto, pso, pso12, six-position)" },
         BadCase { "[calibration]\nmethod = \"\"\n", "calibration.method: \"\" is not a method" },
+        BadCase { "[sensor]\nbackend = \"spi\"\n",
+            "acceld.toml:2: sensor.backend: \"spi\" is not a backend (i2c-dev, iio)" },
+        BadCase { "[sensor]\nbackend = \"iio\"\n", "sensor.backend = \"iio\" needs sensor.iio_device" },
+        BadCase { "[sensor]\nbackend = \"iio\"\niio_device = \"\"\n",
+            "acceld.toml:3: sensor.iio_device: must not be empty" },
         // Every session of the configured method must be able to end in a fit: pso and pso12 fit from 9.
         BadCase { "[calibration]\nmethod = \"pso\"\nposes = 6\n",
             "acceld.toml:3: calibration.poses: 6 is fewer than method pso fits from (9)" },
@@ -145,7 +191,35 @@ INSTANTIATE_TEST_SUITE_P(All, ConfigErrors,
         BadCase { "[socket]\nidle_timeout_s = inf\n",
             "acceld.toml:2: socket.idle_timeout_s: must be a finite number" },
         BadCase {
-            "[simulation]\nmove_s = -nan\n", "acceld.toml:2: simulation.move_s: must be a finite number" }));
+            "[simulation]\nmove_s = -nan\n", "acceld.toml:2: simulation.move_s: must be a finite number" },
+        BadCase { "[alarm]\npitch_max = 90\n",
+            "acceld.toml:2: alarm.pitch_max: must be between -90 and 90 degrees" },
+        BadCase { "[alarm]\nroll_min = \"5\"\n", "acceld.toml:2: alarm.roll_min: expected a number" },
+        BadCase { "[alarm]\ninclination_max = 0.3\n",
+            "acceld.toml:2: alarm.inclination_max: leaves no room to clear: it clears at -0.2 degrees" },
+        BadCase { "[alarm]\nhysteresis_deg = 20\n",
+            "acceld.toml:2: alarm.hysteresis_deg: must be between 0 and 10" },
+        BadCase { "[alarm]\nhold_s = -1\n", "acceld.toml:2: alarm.hold_s: must be between 0 and 3600 s" },
+        BadCase {
+            "[alarm]\npitch_min = 5\npitch_max = 5\n", "alarm.pitch_min must be below alarm.pitch_max" },
+        BadCase { "[alarm]\ntilt_max = 5\n", "acceld.toml:2: alarm.tilt_max: unknown key" }));
+
+// The two lines the i2c-dev backend's EBUSY error gives (a kernel driver owns the part) are a whole
+// configuration for the iio backend; the i2c-dev keys stay as they were, unused.
+TEST(Config, ReadsTheIioBackend)
+{
+    auto c = parse_config(
+        "[sensor]\nbackend = \"iio\"\niio_device = \"adxl345\"\nrate_hz = 20\n", "acceld.toml");
+    ASSERT_TRUE(c.ok()) << c.error().message();
+    EXPECT_EQ(c->sensor.backend, SensorBackendKind::kIio);
+    EXPECT_EQ(c->sensor.iio_device, "adxl345");
+    EXPECT_EQ(c->sensor.rate_hz, 20);
+    EXPECT_EQ(sensor_backend_name(c->sensor.backend), "iio");
+    auto path = parse_config(
+        "[sensor]\nbackend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device2\"\n", "acceld.toml");
+    ASSERT_TRUE(path.ok()) << path.error().message();
+    EXPECT_EQ(path->sensor.iio_device, "/sys/bus/iio/devices/iio:device2");
+}
 
 TEST(Config, ErrorsCutALongLine)
 {
@@ -276,6 +350,8 @@ TEST(Config, ShippedFileHoldsTheDefaults)
     auto shipped = load_config(ACCELD_SOURCE_DIR "/config/acceld.toml");
     ASSERT_TRUE(shipped.ok()) << shipped.error().message();
     const Config d;
+    EXPECT_EQ(shipped->sensor.backend, d.sensor.backend);
+    EXPECT_EQ(shipped->sensor.iio_device, d.sensor.iio_device);
     EXPECT_EQ(shipped->sensor.bus, d.sensor.bus);
     EXPECT_EQ(shipped->sensor.address, d.sensor.address);
     EXPECT_EQ(shipped->sensor.range_g, d.sensor.range_g);
@@ -302,6 +378,10 @@ TEST(Config, ShippedFileHoldsTheDefaults)
     EXPECT_EQ(shipped->calibration.min_separation_deg, d.calibration.min_separation_deg);
     EXPECT_EQ(shipped->calibration.method, d.calibration.method);
     EXPECT_EQ(shipped->simulation.move_s, d.simulation.move_s);
+    EXPECT_EQ(shipped->alarm.limits.size(), d.alarm.limits.size());
+    EXPECT_EQ(shipped->alarm.hysteresis_deg, d.alarm.hysteresis_deg);
+    EXPECT_EQ(shipped->alarm.hold_s, d.alarm.hold_s);
+    EXPECT_EQ(shipped->alarm.clear_hold_s, d.alarm.clear_hold_s);
     EXPECT_EQ(shipped->level.capture_s, d.level.capture_s);
     EXPECT_EQ(shipped->level.max_surface_tilt_deg, d.level.max_surface_tilt_deg);
 }

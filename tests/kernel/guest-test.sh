@@ -276,6 +276,7 @@ check "no stuck-data re-initialisation while the player plays ($stuck_before bef
 note "counters: $(timeout 10 accelctl status --json 2>/dev/null | jq -c '.sensor.counters')"
 
 note "daemon and player checked after $(elapsed) s"
+. /opt/acceld-test/client-library.sh # the C and Python client libraries, from their packages
 main_pid() { systemctl show -P MainPID acceld.service; }
 restarted() {
     local old=$1
@@ -415,6 +416,13 @@ admin_may_reset() {
 }
 check "a member of acceld-admin may reset the calibration" admin_may_reset
 
+# --- Power loss: the state directory on ext4 over device-mapper, the power cut at every step of the
+# daemon's saves and accelctl's exports (tests/kernel/power-cut.sh). ---
+# shellcheck source=tests/kernel/power-cut.sh
+. /opt/acceld-test/power-cut.sh
+power_cut_test
+note "power cuts checked after $(elapsed) s"
+
 # --- The MQTT bridge, as a user sets it up (docs/MQTT.md), against a mosquitto of its own on the
 # guest's loopback with password authentication, the password given to the unit as a credential. The
 # guest has no network link: the bridge must start without waiting for one. ---
@@ -541,6 +549,7 @@ note "MQTT bridge checked after $(elapsed) s"
 kill "$player_pid" 2>/dev/null
 wait "$player_pid" 2>/dev/null
 note "$(tail -n1 "$player_dir/player.log")"
+. /opt/acceld-test/iio.sh && iio_backend_test # the iio backend on Debian's adxl345_i2c and mma8452
 if [ "$failures" -ne 0 ]; then
     journalctl -u acceld.service --no-pager -o cat 2>/dev/null | tail -n 30 | sed 's/^/#   journal: /'
 fi

@@ -4,15 +4,17 @@
 # on a debootstrap root filesystem with systemd as PID 1, with i2c-dev, i2c-stub and an out-of-tree
 # gpio-sim; installs the acceld .deb inside and runs tests/kernel/guest-test.sh there, which plays the
 # ADXL345 through the stub's registers and INT1 through a gpio-sim line (tests/kernel/sensor_player.c,
-# built here).
+# built here), and cuts the power at every step of the daemon's saves with the state directory on ext4 over
+# dm-log-writes and dm-flakey (tests/kernel/power-cut.sh; log_replay.c and save_stepper.c, built here).
 # usage: tests/kernel/run.sh [ACCELD_DEB]   (default: build it with packaging/build-deb.sh)
 # Prints the guest's "ok"/"not ok" lines and one "N passed, N failed" line; exits 1 on any failure.
-# Environment: KERNEL_TEST_WORK (default build-kernel/ in the checkout), KERNEL_TEST_TIMEOUT (s, 480).
+# Environment: KERNEL_TEST_WORK (default build-kernel/ in the checkout), KERNEL_TEST_TIMEOUT (s, 1980),
+# POWER_CUT_* (passed to the guest: see tests/kernel/power-cut.sh).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 work=${KERNEL_TEST_WORK:-$repo/build-kernel}
-timeout_s=${KERNEL_TEST_TIMEOUT:-480}
+timeout_s=${KERNEL_TEST_TIMEOUT:-1980}
 start=$(date +%s)
 # step NAME: marks the start of a phase; each phase's duration is summed up at the end.
 step_names=()
@@ -44,7 +46,7 @@ export DEBIAN_FRONTEND=noninteractive
 # --- Host packages, and the kernel version resolved now (superseded versions leave the archive). ---
 step "host packages"
 host_packages=(qemu-system-x86 debootstrap e2fsprogs cpio busybox-static kmod xz-utils
-               build-essential bc flex bison libelf-dev dpkg-dev fakeroot)
+               build-essential bc flex bison libelf-dev dpkg-dev fakeroot acpica-tools)
 $sudo apt-get update -qq
 $sudo apt-get install -y -qq --no-install-recommends "${host_packages[@]}" >/dev/null
 image_pkg=$(apt-cache depends linux-image-amd64 | sed -n 's/^ *Depends: \(linux-image-[0-9].*\)$/\1/p' | head -n1)
@@ -95,6 +97,8 @@ mirror=$(sed -n 's/^URIs: *\([^ ]*\).*/\1/p' /etc/apt/sources.list.d/debian.sour
 deb_depends=$(dpkg-deb -f "$deb" Depends Recommends | tr ',|' '\n\n' | sed -e 's/(.*)//' -e 's/^[A-Za-z-]*: *//' \
   | awk 'NF { print $1 }' | sort -u | paste -sd, -)
 include="systemd,systemd-sysv,udev,kmod,i2c-tools,gpiod,procps,socat,jq,mosquitto,mosquitto-clients,${deb_depends}"
+include+=",gcc,libc6-dev,pkg-config,python3" # client-library.sh builds and runs the examples
+include+=",dmsetup,e2fsprogs,util-linux"     # power-cut.sh's device-mapper targets and file system
 # On tmpfs: dpkg syncs every file it unpacks, which costs minutes on a disk.
 mkdir -p rootfs
 $sudo mount -t tmpfs -o size=3G,mode=0755 acceld-test-rootfs rootfs
@@ -116,10 +120,14 @@ echo 'obj-m := irq_sim.o gpio-sim.o' >gpio-sim/Kbuild
 make -s -C "/usr/src/linux-headers-$kver" M="$work/gpio-sim" modules 2>&1 | grep -v 'Skipping BTF' || true
 [ -f gpio-sim/gpio-sim.ko ] && [ -f gpio-sim/irq_sim.ko ] || die "gpio-sim did not build"
 
-# --- The sensor player, static so that it needs nothing from the guest. ---
-step "sensor player"
+# --- The sensor player, static so that it needs nothing from the guest; the power-cut test's log
+# reader (static too) and its stepper, a preload library for the guest's own glibc (Debian 12's, as here). ---
+step "sensor player and power-cut tools"
 gcc -static -O2 -Wall -Wextra -Werror -o sensor_player "$here/sensor_player.c" -lm ||
   die "sensor_player did not build"
+gcc -static -O2 -Wall -Wextra -Werror -o log_replay "$here/log_replay.c" || die "log_replay did not build"
+gcc -shared -fPIC -O2 -Wall -Wextra -Werror -o save_stepper.so "$here/save_stepper.c" -ldl ||
+  die "save_stepper.so did not build"
 
 step "waiting for debootstrap"
 wait "$debootstrap_pid" || { tail -n 20 debootstrap.log; die "debootstrap failed"; }
@@ -141,9 +149,19 @@ ln -sf /dev/null rootfs/etc/systemd/system/apt-daily-upgrade.timer
 ln -sf /dev/null rootfs/etc/systemd/system/mosquitto.service
 mkdir -p rootfs/opt/acceld-test
 cp "$deb" rootfs/opt/acceld-test/acceld.deb
-cp "$here/guest-test.sh" sensor_player rootfs/opt/acceld-test/
+for p in libacceld0 libacceld-dev python3-acceld; do # built beside it, for client-library.sh
+  cp "$(dirname "$deb")/${p}_$(dpkg-deb -f "$deb" Version)_"*.deb "rootfs/opt/acceld-test/$p.deb" || die "no $p package beside $deb"
+done
+cp "$here/guest-test.sh" "$here/client-library.sh" "$here/power-cut.sh" sensor_player log_replay save_stepper.so \
+  rootfs/opt/acceld-test/
+# The power-cut test's settings, from this environment into the guest's (tests/kernel/power-cut.sh).
+env | grep -E '^POWER_CUT_[A-Z]+=[0-9A-Za-z/._-]*$' >rootfs/opt/acceld-test/power-cut.env || true
 cp "$here/acceld-kernel-test.service" rootfs/etc/systemd/system/
 ln -sf ../acceld-kernel-test.service rootfs/etc/systemd/system/multi-user.target.wants/acceld-kernel-test.service
+# The iio backend's part (tests/kernel/iio.sh): its register player, and the ACPI table of its ADXL345.
+gcc -static -O2 -Wall -Wextra -Werror -o iio_player "$here/iio_player.c" || die "iio_player did not build"
+iasl -p adxl345-ssdt "$here/adxl345-ssdt.asl" >iasl.log 2>&1 || { cat iasl.log; die "the ACPI table did not build"; }
+cp "$here/iio.sh" iio_player rootfs/opt/acceld-test/
 
 step "disk image"
 truncate -s 2G rootfs.img
@@ -171,7 +189,7 @@ timeout "$timeout_s" qemu-system-x86_64 -machine q35 -accel tcg -cpu max -smp 2 
   -nographic -no-reboot -monitor none -serial stdio -nic none \
   -kernel "$vmlinuz" -initrd initrd.img \
   -append "console=ttyS0 root=/dev/vda rw quiet loglevel=3 systemd.show_status=0 panic=-1" \
-  -drive file=rootfs.img,format=raw,if=virtio </dev/null >serial.log 2>&1
+  -drive file=rootfs.img,format=raw,if=virtio -acpitable file=adxl345-ssdt.aml </dev/null >serial.log 2>&1
 qemu_rc=$?
 set -e
 tr -d '\r' <serial.log >serial.txt
