@@ -11,6 +11,20 @@ namespace acceld::calib {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+// A creep is judged on at least this many effectively independent samples.
+constexpr double kMinCreepSamples = 12;
+
+// The two-sided critical value of Student's t with `dof` degrees of freedom at the false-alarm
+// probability of `z` standard normal deviations: the Cornish-Fisher expansion (Abramowitz and Stegun
+// 26.7.5), within one per cent of the exact value from 10 degrees of freedom on (at 5 deviations).
+double student_t_critical(double z, double dof)
+{
+    const double z2 = z * z;
+    const double z3 = z2 * z, z5 = z3 * z2, z7 = z5 * z2, z9 = z7 * z2;
+    return z + (z3 + z) / (4 * dof) + (5 * z5 + 16 * z3 + 3 * z) / (96 * dof * dof)
+        + (3 * z7 + 19 * z5 + 17 * z3 - 15 * z) / (384 * dof * dof * dof)
+        + (79 * z9 + 776 * z7 + 1482 * z5 - 1920 * z3 - 945 * z) / (92160 * dof * dof * dof * dof);
+}
 
 } // namespace
 
@@ -173,57 +187,62 @@ StillVerdict SteadyAccumulator::still() const
             v.max_window_std, options_.window_s, options_.threshold);
         v.why = buf;
     }
-    // The halves' means, each with its own autocorrelation-aware standard error.
-    const size_t half = blocks_.size() / 2;
-    if (half < 8)
+    // A creep: the slope of a straight line through the window, judged against its own standard error.
+    const size_t m = blocks_.size();
+    if (m < 16)
         return v;
-    std::vector<double> a(half), b(half);
+    const double centre = (static_cast<double>(m) - 1) / 2;
+    double su2 = 0;
+    for (size_t i = 0; i < m; ++i)
+        su2 += (static_cast<double>(i) - centre) * (static_cast<double>(i) - centre);
     double worst_z = 0;
+    double worst_critical = 0;
     Vec3 drift = Vec3::Zero();
     Vec3 drift_var = Vec3::Zero();
-    // The halves' errors come from the scatter about a straight line through the whole window: a creep
-    // would otherwise read as correlation (a long autocorrelation time) and hide itself in the errors.
-    const size_t m = blocks_.size();
-    const double centre = (static_cast<double>(m) - 1) / 2;
+    std::vector<double> residuals(m);
     for (int axis = 0; axis < 3; ++axis) {
-        double mean = 0, slope_num = 0, slope_den = 0;
+        double mean = 0, slope_num = 0;
         for (size_t i = 0; i < m; ++i)
             mean += blocks_[i][axis];
         mean /= static_cast<double>(m);
+        for (size_t i = 0; i < m; ++i)
+            slope_num += (static_cast<double>(i) - centre) * (blocks_[i][axis] - mean);
+        const double slope = slope_num / su2;
+        double ss = 0;
         for (size_t i = 0; i < m; ++i) {
-            const double u = static_cast<double>(i) - centre;
-            slope_num += u * (blocks_[i][axis] - mean);
-            slope_den += u * u;
+            residuals[i] = blocks_[i][axis] - mean - slope * (static_cast<double>(i) - centre);
+            ss += residuals[i] * residuals[i];
         }
-        const double slope = slope_den > 0 ? slope_num / slope_den : 0;
-        const auto residual
-            = [&](size_t i) { return blocks_[i][axis] - slope * (static_cast<double>(i) - centre); };
-        for (size_t i = 0; i < half; ++i) {
-            a[i] = residual(i);
-            b[i] = residual(m - half + i);
+        // The residuals' autocorrelation time: correlated noise makes a slope that much less certain
+        // (var = sigma^2 tau / sum u^2). Below one is what a short series of independent samples
+        // gives by chance, not what a filter or averaging makes: it would only make the slope overconfident.
+        const double tau = std::max(1.0, series_statistics(residuals).tau);
+        const double effective_n = static_cast<double>(m) / tau;
+        const double sigma2 = ss / static_cast<double>(m - 2);
+        const double span = static_cast<double>(m - 1);
+        drift[axis] = slope * span;
+        drift_var[axis] = sigma2 * tau / su2 * span * span;
+        // Too few independent samples to tell a creep from the noise's own slow wander: not judged.
+        if (effective_n < kMinCreepSamples || drift_var[axis] <= 0)
+            continue;
+        if (std::abs(drift[axis]) <= options_.drift_floor)
+            continue;
+        // The slope's error is itself estimated from the window: with few effective samples it may come
+        // out small by chance. Student's t for the same false-alarm probability as drift_sigmas
+        // standard errors of a known error allows for that.
+        const double critical = student_t_critical(options_.drift_sigmas, effective_n - 2);
+        const double z = std::abs(drift[axis]) / std::sqrt(drift_var[axis]);
+        if (z / critical > (worst_critical > 0 ? worst_z / worst_critical : 0)) {
+            worst_z = z;
+            worst_critical = critical;
         }
-        SeriesStatistics sa = series_statistics(a);
-        SeriesStatistics sb = series_statistics(b);
-        sa.mean = 0;
-        sb.mean = 0;
-        for (size_t i = 0; i < half; ++i) {
-            sa.mean += blocks_[i][axis];
-            sb.mean += blocks_[m - half + i][axis];
-        }
-        sa.mean /= static_cast<double>(half);
-        sb.mean /= static_cast<double>(half);
-        drift[axis] = sb.mean - sa.mean;
-        drift_var[axis] = sa.standard_error * sa.standard_error + sb.standard_error * sb.standard_error;
-        if (std::abs(drift[axis]) > options_.drift_floor && drift_var[axis] > 0)
-            worst_z = std::max(worst_z, std::abs(drift[axis]) / std::sqrt(drift_var[axis]));
     }
     v.drift = drift.norm();
     v.drift_se = std::sqrt(drift_var.sum());
-    if (worst_z > options_.drift_sigmas && v.still) {
+    if (worst_critical > 0 && worst_z > worst_critical && v.still) {
         v.still = false;
         std::snprintf(buf, sizeof buf,
-            "the device moved: its mean shifted by %.3g between the two halves of the window, %.0f times "
-            "the standard error",
+            "the device moved: its mean shifted by %.3g over the window, %.0f times the standard error",
             v.drift, worst_z);
         v.why = buf;
     }

@@ -39,9 +39,12 @@ struct StillOptions {
     // calibration.still_window_s and still_threshold_g.
     double window_s = 0.5;
     double threshold = 0.01;
-    // A drift between the first and second half of the window larger than this many standard errors of
-    // the difference (and larger than drift_floor, the vectors' units) is a move too: a device that
-    // creeps or was set down again moves its mean, not its scatter.
+    // A creep is a move too: a device that creeps or was set down again moves its mean, not its
+    // scatter. The change of a straight line fitted through the window counts as one when it passes
+    // drift_floor (the vectors' units) and is significant at the false-alarm probability of this many
+    // standard errors: its error from the residuals' scatter and autocorrelation time, the critical
+    // value Student's t for the effective samples (a short window's error is itself uncertain). Fewer
+    // than 12 effective samples are not judged.
     double drift_sigmas = 5;
     double drift_floor = 0;
     // Memory is bounded: past this many samples, pairs of blocks are merged (block means of 2, 4, ...
@@ -53,13 +56,13 @@ struct StillOptions {
 struct StillVerdict {
     bool still = true;
     double max_window_std = 0; // the largest per-axis standard deviation of a window (vector units)
-    double drift = 0; // the change of the mean between the halves, its norm (vector units)
+    double drift = 0; // the fitted line's change over the window, its norm (vector units)
     double drift_se = 0; // the standard error of that change
     std::string why; // when not still: what moved, in words
 };
 
 // Accumulates one still window of 3-vectors: the mean, the standard error of any linear function of
-// it, per-window scatter and the drift between halves.
+// it, per-window scatter and the creep over the window.
 class SteadyAccumulator {
 public:
     explicit SteadyAccumulator(StillOptions options = {});

@@ -240,6 +240,21 @@ TEST(SteadyTilt, ABumpOrACreepIsNotStill)
         EXPECT_FALSE(v.still);
         EXPECT_NE(v.why.find("shifted"), std::string::npos) << v.why;
     }
+    // Set down again a little off in a short window: a step of 0.5 degrees in pitch halfway through 2 s,
+    // below the still threshold in every 0.5 s window, is a move.
+    {
+        SteadyAccumulator acc(daemon_options);
+        int64_t t = 0;
+        const auto samples = daemon_samples(2, 13, 0.5, 0);
+        for (size_t i = 0; i < samples.size(); ++i) {
+            const double step = i < samples.size() / 2 ? 0.0 : 0.5;
+            acc.add(samples[i] + sim::pose_attitude(0.5 + step, 0) - sim::pose_attitude(0.5, 0), t);
+            t += 25'000'000;
+        }
+        const StillVerdict v = acc.still();
+        EXPECT_FALSE(v.still) << v.drift << " " << v.drift_se;
+        EXPECT_NE(v.why.find("shifted"), std::string::npos) << v.why;
+    }
     // Noise alone: still, in all of 200 windows.
     int moved = 0;
     for (int k = 0; k < 200; ++k) {
