@@ -125,6 +125,9 @@ bool TiltAccumulator::add(const nlohmann::json& s)
     const auto cal = s.find("calibrated");
     if (cal != s.end() && !cal->is_boolean())
         return false;
+    const auto ref = s.find("reference");
+    if (ref != s.end() && !ref->is_boolean())
+        return false;
     std::array<double, 3> v {};
     for (size_t i = 0; i < 3; ++i) {
         if (!finite_number(g[i], kMaxG))
@@ -135,6 +138,7 @@ bool TiltAccumulator::add(const nlohmann::json& s)
         sum_[i] += v[i];
     ++n_;
     all_calibrated_ = all_calibrated_ && cal != s.end() && cal->get<bool>();
+    all_referenced_ = all_referenced_ && ref != s.end() && ref->get<bool>();
     seq_ = seq.get<uint64_t>();
     time_ = time.get<double>();
     mono_ = mono.get<double>();
@@ -155,6 +159,7 @@ nlohmann::json TiltAccumulator::take()
         { "g", { round_decimals(g[0], 5), round_decimals(g[1], 5), round_decimals(g[2], 5) } },
         { "g_norm", round_decimals(norm, 5) },
         { "calibrated", n_ > 0 && all_calibrated_ },
+        { "reference", n_ > 0 && all_referenced_ },
         { "seq", seq_ },
         { "time", round_decimals(time_, 6) },
         { "samples", n_ },

@@ -36,10 +36,12 @@ inline constexpr double kMaxG = 1000.0;
 
 // Sums acceld SAMPLEs until the next message is due. The message carries the mean of g over the block,
 // pitch and roll computed from that mean (the daemon's formulas), and the newest sample's seq and time.
+// While a zero reference applies, SAMPLE's g is in the reference frame, so these angles are relative to
+// it too: "reference" says so when every sample of the block had one.
 class TiltAccumulator {
 public:
     // Adds one SAMPLE object; false (and nothing added) when it lacks g, seq, time or mono, or one of
-    // them (or "calibrated") is of the wrong type or not a finite number in range.
+    // them (or "calibrated" or "reference") is of the wrong type or not a finite number in range.
     bool add(const nlohmann::json& sample);
     size_t count() const { return n_; }
     double newest_mono() const { return mono_; }
@@ -50,6 +52,7 @@ private:
     std::array<double, 3> sum_ {};
     size_t n_ = 0;
     bool all_calibrated_ = true;
+    bool all_referenced_ = true;
     uint64_t seq_ = 0;
     double time_ = 0;
     double mono_ = 0;

@@ -19,8 +19,9 @@ It publishes, under a prefix (default _acceld/<client-id>_):
 
 *<prefix>/tilt*
 	JSON: _pitch_, _roll_, _inclination_ (degrees), _g_ (3 axes, in g), _g_norm_ (|g|), _calibrated_, _seq_ and _time_ of
-	the newest sample, _samples_ (how many). At *--rate*, each message is the *mean* of the samples since
-	the previous one, never a backlog. Not retained.
+	the newest sample, _samples_ (how many), _reference_ (true while a zero reference applies: _g_ and the
+	angles are then relative to it, as in acceld's SAMPLE). At *--rate*, each message is the
+	*mean* of the samples since the previous one, never a backlog. Not retained.
 
 *<prefix>/availability*
 	_online_ (retained) while connected to both acceld and the broker and acceld's samples arrive;

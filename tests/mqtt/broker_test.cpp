@@ -162,6 +162,59 @@ TEST(Bridge, PublishesTheTiltAlarmRetainedWithItsBinarySensor)
     EXPECT_EQ(parse(*incl)["value_template"], "{{ value_json.inclination }}");
 }
 
+// Once a zero reference applies, the tilt message carries the daemon's reference-relative pitch and
+// roll (SAMPLE's g is then in the reference frame) and says so. The simulated board is mounted 2.0 degrees
+// pitch and -1.5 degrees roll off on a level surface: a relative zero takes that (and the part's errors) out.
+TEST(Bridge, TiltIsRelativeToTheZeroReferenceOnceOneApplies)
+{
+    TempDir dir("mqtt-level");
+    Broker broker(dir);
+    START_BROKER(broker);
+    Subscriber sub(broker.port(), { "acceld/#" });
+    ASSERT_TRUE(sub.wait_connected(5000));
+    Board board("lv", broker.url(), { "--rate", "4" },
+        "[simulation]\nmount_pitch_deg = 2.0\nmount_roll_deg = -1.5\n[level]\ncapture_s = 1.0\n");
+    START_BOARD(board);
+    auto before = sub.wait_for("acceld/lv/tilt", 10000);
+    ASSERT_TRUE(before) << board.bridge().log();
+    const json b = parse(*before);
+    EXPECT_EQ(b["reference"], false) << before->payload;
+    // The board's own angles: the mounting offset, and the uncalibrated part's errors.
+    const double pitch0 = b["pitch"].get<double>(), roll0 = b["roll"].get<double>();
+    EXPECT_GT(std::hypot(pitch0, roll0), 1.0) << before->payload;
+
+    hardening::Client c;
+    ASSERT_EQ(c.connect(board.daemon().socket_path()), 0);
+    ASSERT_TRUE(c.send({ { "cmd", "level_zero" } }));
+    std::optional<json> level;
+    for (int i = 0; i < 50 && !level; ++i) {
+        auto reply = c.read_reply(1000);
+        if (reply && (*reply)["class"] == "LEVEL")
+            level = reply;
+        ASSERT_TRUE(!reply || (*reply)["class"] != "ERROR") << reply->dump();
+    }
+    ASSERT_TRUE(level) << board.daemon().log();
+
+    const double t0 = unix_now();
+    auto after = sub.wait_for("acceld/lv/tilt", 5000,
+        [&](const Message& m) { return m.received > t0 + 0.5 && parse(m).value("reference", false); });
+    ASSERT_TRUE(after) << board.bridge().log();
+    const json a = parse(*after);
+    EXPECT_NEAR(a["pitch"].get<double>(), 0.0, 0.2) << after->payload;
+    EXPECT_NEAR(a["roll"].get<double>(), 0.0, 0.2) << after->payload;
+    EXPECT_NEAR(a["inclination"].get<double>(), 0.0, 0.3) << after->payload;
+    // g is in the reference frame, as SAMPLE's: straight up.
+    EXPECT_NEAR(a["g"][0].get<double>() / a["g_norm"].get<double>(), 0.0, 0.004) << after->payload;
+    EXPECT_NEAR(a["g"][1].get<double>() / a["g_norm"].get<double>(), 0.0, 0.004) << after->payload;
+    // Every message from then on says so.
+    sleep_s(1.0);
+    for (const auto& m : sub.on("acceld/lv/tilt")) {
+        if (m.received > after->received) {
+            EXPECT_EQ(parse(m)["reference"], true) << m.payload;
+        }
+    }
+}
+
 TEST(Bridge, BrokerDownAtStartIsWaitedFor)
 {
     TempDir dir("mqtt-late-broker");

@@ -192,6 +192,30 @@ TEST(TiltAccumulator, MeanOfTheBlockWithTheNewestSeqAndTime)
         << "one uncalibrated sample makes the block uncalibrated";
 }
 
+// With a zero reference SAMPLE's g is in the reference frame: the message's angles are relative to it,
+// and it says so only when every sample of the block had the reference.
+TEST(TiltAccumulator, SaysWhetherAZeroReferenceApplies)
+{
+    const auto referenced = [](uint64_t seq, bool ref) {
+        json s = sample(seq, 1.0 + 0.025 * static_cast<double>(seq), 0.0, 0.0, 1.0);
+        s["reference"] = ref;
+        return s;
+    };
+    TiltAccumulator a;
+    EXPECT_TRUE(a.add(referenced(1, true)));
+    EXPECT_TRUE(a.add(referenced(2, true)));
+    EXPECT_EQ(a.take()["reference"], true);
+    EXPECT_TRUE(a.add(sample(3, 1.1, 0.0, 0.0, 1.0)));
+    EXPECT_TRUE(a.add(referenced(4, true)));
+    EXPECT_EQ(a.take()["reference"], false) << "a block straddling the zero";
+    EXPECT_TRUE(a.add(referenced(5, false)));
+    EXPECT_EQ(a.take()["reference"], false);
+    json bad = referenced(6, true);
+    bad["reference"] = "yes";
+    EXPECT_FALSE(a.add(bad));
+    EXPECT_EQ(a.count(), 0u);
+}
+
 TEST(TiltAccumulator, AnglesFollowTheProtocolSigns)
 {
     // Raising the +x end: g[0] positive, pitch negative; raising +y: g[1] positive, roll positive.
