@@ -34,9 +34,11 @@ pc_tools=/opt/acceld-test
 pc_dropin=/etc/systemd/system/acceld.service.d/power-cut.conf
 pc_size_mb=8
 # NAME:SUBJECT, in order: the first export makes the file, the second replaces it; the first calibration
-# replaces the old one, the second makes the file again after the reset.
-pc_operations=(export:export calibrate:calibration export:export reset:calibration calibrate:calibration)
-pc_subjects=(calibration export)
+# replaces the old one, the second makes the file again after the reset; a zero reference makes
+# level.json, clearing it removes the file.
+pc_operations=(export:export calibrate:calibration export:export reset:calibration calibrate:calibration
+    level_zero:level level_clear:level)
+pc_subjects=(calibration export level)
 # shellcheck disable=SC1091 # written by run.sh from its environment: POWER_CUT_SEED, POWER_CUT_LIVE...
 [ -r /opt/acceld-test/power-cut.env ] && . /opt/acceld-test/power-cut.env
 pc_seed=${POWER_CUT_SEED:-26}
@@ -71,6 +73,16 @@ pc_probe_export() { # the exported file, its text on one line (read without a pr
     else
         echo absent
     fi
+}
+
+pc_probe_level() { # the zero reference in force: "METHOD CREATED", none, or why one on file is not applied
+    timeout 10 accelctl --socket "$pc_socket" level --json >"$pc_root/level.reply" 2>&1 || {
+        echo "no answer: $(head -c 200 "$pc_root/level.reply")"
+        return
+    }
+    jq -r 'select(.class == "LEVEL") |
+        if .reference then "\(.method) \(.created)" elif .method then "not applied: \(.report)" else "none" end' \
+        "$pc_root/level.reply"
 }
 
 pc_show() { # VALUE: short enough for a line (an export by the calibration it holds)
@@ -138,6 +150,27 @@ pc_op_export() { # accelctl writes the file itself, onto the same file system
 }
 pc_op_reset() {
     timeout 20 accelctl --socket "$pc_socket" calibration reset >"$pc_root/op.out" 2>&1 &
+    pc_client=$!
+    pc_step "$(pc_daemon_pid)" "$pc_client" || return
+    wait "$pc_client" || {
+        cat "$pc_root/op.out"
+        return 1
+    }
+}
+
+pc_op_level_zero() { # a relative zero on the player's still board (level.capture_s of samples)
+    local out=$pc_root/op.out
+    wait_for 30 timeout 10 accelctl --socket "$pc_socket" read
+    timeout 120 accelctl --socket "$pc_socket" level zero >"$out" 2>&1 &
+    pc_client=$!
+    pc_step "$(pc_daemon_pid)" "$pc_client" || return
+    wait "$pc_client" || {
+        tail -n 3 "$out"
+        return 1
+    }
+}
+pc_op_level_clear() {
+    timeout 20 accelctl --socket "$pc_socket" level clear >"$pc_root/op.out" 2>&1 &
     pc_client=$!
     pc_step "$(pc_daemon_pid)" "$pc_client" || return
     wait "$pc_client" || {
@@ -390,8 +423,11 @@ pc_start_after_cut() {
     *) pc_why+="the daemon says: ${pc_load_report:-nothing on its calibration}; " ;;
     esac
     compgen -G "$pc_fs/state/calibration.json.corrupt-*" >/dev/null && pc_why+="a file set aside as corrupt; "
+    compgen -G "$pc_fs/state/level.json.corrupt-*" >/dev/null && pc_why+="level.json set aside as corrupt; "
     compgen -G "$pc_fs/state/.calibration.json.acceld-save-*" >/dev/null &&
         pc_why+="a temporary file left after the start; "
+    compgen -G "$pc_fs/state/.level.json.acceld-save-*" >/dev/null &&
+        pc_why+="a temporary file of level.json left after the start; "
 }
 # pc_judge OLD NEW RULE CHANGED TALLY: pc_now against the subjects as before (key OLD) and after (key
 # NEW) the operation, either where RULE is "either", else as after; adds to pc_why what is wrong, and
@@ -442,7 +478,8 @@ pc_record() {
         }
         pc_probe_all $k
         pc_mark "op:$k:end"
-        echo "after $pc_op: calibration ${pc_value[$k|calibration]}; export $(pc_show "${pc_value[$k|export]}")"
+        echo "after $pc_op: calibration ${pc_value[$k|calibration]}; export $(pc_show "${pc_value[$k|export]}");" \
+            "level ${pc_value[$k|level]}"
     done
     pc_stepping off
     pc_daemon_stop
@@ -655,7 +692,7 @@ power_cut_test() {
         pc_daemon_start
         return
     fi
-    check "export, calibrate, export, reset and calibrate on it under dm-log-writes, every step marked" pc_record
+    check "export, calibrate, export, reset, calibrate, level zero and level clear on it under dm-log-writes, every step marked" pc_record
     grep '^after ' /tmp/check.out | sed 's/^/# /'
     if [ "$pc_recorded" -eq 1 ]; then
         local i
