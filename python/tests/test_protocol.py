@@ -23,15 +23,24 @@ def test_a_sample_reads_as_the_protocol_has_it():
 
 
 def test_members_this_version_does_not_know_are_kept_in_extra():
-    s = acceld.Sample.from_object({**SAMPLE, "inclination": 0.14, "reference": {"applied": True}})
+    s = acceld.Sample.from_object({**SAMPLE, "inclination": 0.14, "unknown_member": {"applied": True}})
     assert s.inclination == 0.14
-    assert s.extra == {"reference": {"applied": True}}
+    assert s.extra == {"unknown_member": {"applied": True}}
+
+
+def test_a_sample_relative_to_a_zero_reference_keeps_the_frame_angles():
+    s = acceld.Sample.from_object({**SAMPLE, "reference": True, "frame_pitch": 2.8, "frame_roll": -1.2,
+                                   "frame_inclination": 3.05})
+    assert s.reference is True and (s.frame_pitch, s.frame_roll, s.frame_inclination) == (2.8, -1.2, 3.05)
+    assert s.extra == {}
+    assert acceld.Sample.from_object(SAMPLE).reference is False
 
 
 @pytest.mark.parametrize("change", [
     {"seq": -1}, {"seq": 1.5}, {"seq": True}, {"seq": "1"}, {"g": [0, 0]}, {"g": [0, "0", 1]},
     {"g": None}, {"pitch": "0"}, {"calibrated": 1}, {"raw": None}, {"averaged": -5}, {"health": 1},
-    {"gap": "yes"}, {"dropped": -1}, {"class": "sample"}, {"inclination": "0"},
+    {"gap": "yes"}, {"dropped": -1}, {"class": "sample"}, {"inclination": "0"}, {"reference": 1},
+    {"frame_pitch": "2"},
 ])
 def test_a_malformed_sample_is_a_protocol_error(change):
     with pytest.raises(acceld.ProtocolError):

@@ -95,7 +95,7 @@ def _flag(obj: Mapping[str, Any], key: str) -> bool:
 
 _SAMPLE_MEMBERS = frozenset(
     {"class", "seq", "time", "mono", "raw", "g", "ms2", "pitch", "roll", "inclination", "calibrated", "health", "averaged",
-     "saturated", "gap", "dropped"}
+     "saturated", "gap", "dropped", "reference", "frame_pitch", "frame_roll", "frame_inclination"}
 )
 
 
@@ -119,6 +119,12 @@ class Sample:
     saturated: bool = False
     gap: bool = False
     dropped: int = 0
+    # A zero reference applies (docs/LEVEL.md): g and the angles are relative to it, and the frame_ ones
+    # are the device frame's.
+    reference: bool = False
+    frame_pitch: float | None = None
+    frame_roll: float | None = None
+    frame_inclination: float | None = None
     extra: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
@@ -148,6 +154,10 @@ class Sample:
             saturated=_flag(obj, "saturated"),
             gap=_flag(obj, "gap"),
             dropped=_count(obj, "dropped") if "dropped" in obj else 0,
+            reference=_flag(obj, "reference"),
+            frame_pitch=_number(obj, "frame_pitch") if "frame_pitch" in obj else None,
+            frame_roll=_number(obj, "frame_roll") if "frame_roll" in obj else None,
+            frame_inclination=_number(obj, "frame_inclination") if "frame_inclination" in obj else None,
             extra={} if obj.keys() <= _SAMPLE_MEMBERS else {k: v for k, v in obj.items() if k not in _SAMPLE_MEMBERS},
         )
 
