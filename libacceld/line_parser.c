@@ -370,6 +370,10 @@ static const struct key_entry kKeys[] = {
     { "pitch", ACCELD_KEY_PITCH },
     { "roll", ACCELD_KEY_ROLL },
     { "inclination", ACCELD_KEY_INCLINATION },
+    { "reference", ACCELD_KEY_REFERENCE },
+    { "frame_pitch", ACCELD_KEY_FRAME_PITCH },
+    { "frame_roll", ACCELD_KEY_FRAME_ROLL },
+    { "frame_inclination", ACCELD_KEY_FRAME_INCLINATION },
     { "calibrated", ACCELD_KEY_CALIBRATED },
     { "health", ACCELD_KEY_HEALTH },
     { "averaged", ACCELD_KEY_AVERAGED },
@@ -449,6 +453,15 @@ static void take_member(struct acceld_line* line, uint32_t bit, const char* v, s
     case ACCELD_KEY_INCLINATION:
         ok = read_double(v, n, loc, &line->inclination);
         break;
+    case ACCELD_KEY_FRAME_PITCH:
+        ok = read_double(v, n, loc, &line->frame_pitch);
+        break;
+    case ACCELD_KEY_FRAME_ROLL:
+        ok = read_double(v, n, loc, &line->frame_roll);
+        break;
+    case ACCELD_KEY_FRAME_INCLINATION:
+        ok = read_double(v, n, loc, &line->frame_inclination);
+        break;
     case ACCELD_KEY_FRACTION:
         ok = read_double(v, n, loc, &line->fraction);
         break;
@@ -484,6 +497,10 @@ static void take_member(struct acceld_line* line, uint32_t bit, const char* v, s
     case ACCELD_KEY_GAP:
         ok = is_bool;
         line->gap = v[0] == 't';
+        break;
+    case ACCELD_KEY_REFERENCE:
+        ok = is_bool;
+        line->reference = v[0] == 't';
         break;
     case ACCELD_KEY_HEALTH:
         ok = is_string;
@@ -569,7 +586,8 @@ int acceld_line_sample(const struct acceld_line* line, struct acceld_sample* sam
     // A member the client reads that is there but malformed makes the whole sample suspect.
     const uint32_t sample_keys = required | ACCELD_KEY_RAW | ACCELD_KEY_MS2 | ACCELD_KEY_HEALTH
         | ACCELD_KEY_AVERAGED | ACCELD_KEY_SATURATED | ACCELD_KEY_GAP | ACCELD_KEY_DROPPED
-        | ACCELD_KEY_INCLINATION;
+        | ACCELD_KEY_INCLINATION | ACCELD_KEY_REFERENCE | ACCELD_KEY_FRAME_PITCH | ACCELD_KEY_FRAME_ROLL
+        | ACCELD_KEY_FRAME_INCLINATION;
     if ((line->seen & sample_keys) != (line->ok & sample_keys))
         return -EPROTO;
     memset(sample, 0, sizeof *sample);
@@ -592,6 +610,13 @@ int acceld_line_sample(const struct acceld_line* line, struct acceld_sample* sam
         sample->inclination = line->inclination;
         sample->fields |= ACCELD_FIELD_INCLINATION;
     }
+    if ((line->ok & ACCELD_KEY_FRAME_PITCH) && (line->ok & ACCELD_KEY_FRAME_ROLL)
+        && (line->ok & ACCELD_KEY_FRAME_INCLINATION)) {
+        sample->frame_pitch = line->frame_pitch;
+        sample->frame_roll = line->frame_roll;
+        sample->frame_inclination = line->frame_inclination;
+        sample->fields |= ACCELD_FIELD_FRAME_ANGLES;
+    }
     if (line->ok & ACCELD_KEY_AVERAGED) {
         sample->averaged = (uint32_t)line->averaged;
         sample->fields |= ACCELD_FIELD_AVERAGED;
@@ -606,6 +631,8 @@ int acceld_line_sample(const struct acceld_line* line, struct acceld_sample* sam
         sample->flags |= ACCELD_SAMPLE_SATURATED;
     if (line->gap)
         sample->flags |= ACCELD_SAMPLE_GAP;
+    if (line->reference)
+        sample->flags |= ACCELD_SAMPLE_REFERENCE;
     sample->dropped = line->dropped;
     return 0;
 }

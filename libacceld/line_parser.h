@@ -49,6 +49,10 @@ enum {
     ACCELD_KEY_PROTO_MAJOR = 1u << 23,
     ACCELD_KEY_PROTO_MINOR = 1u << 24,
     ACCELD_KEY_INCLINATION = 1u << 25,
+    ACCELD_KEY_REFERENCE = 1u << 26,
+    ACCELD_KEY_FRAME_PITCH = 1u << 27,
+    ACCELD_KEY_FRAME_ROLL = 1u << 28,
+    ACCELD_KEY_FRAME_INCLINATION = 1u << 29,
 };
 
 /* The members of one line that the client reads; the rest is checked and passed over. */
@@ -58,9 +62,10 @@ struct acceld_line {
     char cls[16]; /* "class", decoded; "" when absent or longer */
     uint64_t seq, averaged, dropped;
     double time, mono, pitch, roll, inclination, fraction;
+    double frame_pitch, frame_roll, frame_inclination;
     double raw[3], g[3], ms2[3];
     int64_t pose, poses, proto_major, proto_minor;
-    int calibrated, saturated, gap;
+    int calibrated, saturated, gap, reference;
     struct acceld_span health, code, message, state, instruction, release;
 };
 

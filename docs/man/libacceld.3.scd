@@ -84,10 +84,12 @@ of the daemon's admin group.
 _inclination_ (degrees; the z axis's angle from vertical),
 _calibrated_, _health_ (*ACCELD_HEALTH_NONE*, *ACCELD_HEALTH_UNKNOWN*, *ACCELD_HEALTH_OK*,
 *ACCELD_HEALTH_DRIFTED*), _averaged_, _flags_
-(*ACCELD_SAMPLE_SATURATED*, *ACCELD_SAMPLE_GAP*) and _dropped_, the messages this client lost just
-before this one. _fields_ says which of the members a SAMPLE may lack were present
+(*ACCELD_SAMPLE_SATURATED*, *ACCELD_SAMPLE_GAP*, *ACCELD_SAMPLE_REFERENCE*: a zero reference applies,
+so _g_ and the angles are relative to it) and _dropped_, the messages this client lost just
+before this one; with a zero reference, _frame_pitch_, _frame_roll_ and _frame_inclination_ are the
+device frame's angles. _fields_ says which of the members a SAMPLE may lack were present
 (*ACCELD_FIELD_RAW*, *ACCELD_FIELD_MS2*, *ACCELD_FIELD_AVERAGED*, *ACCELD_FIELD_HEALTH*,
-*ACCELD_FIELD_INCLINATION*).
+*ACCELD_FIELD_INCLINATION*, *ACCELD_FIELD_FRAME_ANGLES*).
 
 Its size and layout never change within *libacceld.so.0*: fields the protocol adds take the reserved
 room at its end, each with an *ACCELD_FIELD_\** bit, so that programs built against an older header

@@ -109,10 +109,43 @@ TEST(LineParser, AgreesWithNlohmannOnTheGoldenReplay)
         ASSERT_TRUE(s.fields & ACCELD_FIELD_INCLINATION) << text;
         EXPECT_EQ(s.inclination, j["inclination"].get<double>());
         EXPECT_EQ(s.calibrated, j["calibrated"].get<bool>());
+        EXPECT_EQ((s.flags & ACCELD_SAMPLE_REFERENCE) != 0, j["reference"].get<bool>()) << text;
         EXPECT_EQ(s.mono, 12.5 + static_cast<double>(n));
         ++n;
     }
     EXPECT_GT(n, 300u);
+}
+
+// With a zero reference: the flag, and the device frame's angles beside the reference-relative ones.
+TEST(LineParser, TheZeroReferenceAndTheFrameAngles)
+{
+    acceld_sample s {};
+    ASSERT_EQ(
+        parse_sample(R"({"class":"SAMPLE","seq":7,"time":1,"mono":2,"g":[0,0,1],"pitch":0.01,"roll":-0.02,)"
+                     R"("calibrated":true,"reference":true,"frame_pitch":2.8,"frame_roll":-1.2,)"
+                     R"("frame_inclination":3.05})",
+            s),
+        0);
+    EXPECT_EQ(s.flags, ACCELD_SAMPLE_REFERENCE);
+    EXPECT_EQ(s.fields, ACCELD_FIELD_FRAME_ANGLES);
+    EXPECT_EQ(s.frame_pitch, 2.8);
+    EXPECT_EQ(s.frame_roll, -1.2);
+    EXPECT_EQ(s.frame_inclination, 3.05);
+    ASSERT_EQ(parse_sample(R"({"class":"SAMPLE","seq":7,"time":1,"mono":2,"g":[0,0,1],"pitch":0,"roll":0,)"
+                           R"("calibrated":true,"reference":false})",
+                  s),
+        0);
+    EXPECT_EQ(s.flags, 0u);
+    EXPECT_EQ(s.fields, 0u);
+    // A reference that is not true or false, or a frame angle that is not a number, is no sample.
+    EXPECT_EQ(parse_sample(R"({"class":"SAMPLE","seq":7,"time":1,"mono":2,"g":[0,0,1],"pitch":0,"roll":0,)"
+                           R"("calibrated":true,"reference":1})",
+                  s),
+        -EPROTO);
+    EXPECT_EQ(parse_sample(R"({"class":"SAMPLE","seq":7,"time":1,"mono":2,"g":[0,0,1],"pitch":0,"roll":0,)"
+                           R"("calibrated":true,"reference":true,"frame_pitch":"2"})",
+                  s),
+        -EPROTO);
 }
 
 TEST(LineParser, FlagsDroppedAndUnknownMembers)
@@ -120,7 +153,7 @@ TEST(LineParser, FlagsDroppedAndUnknownMembers)
     acceld_sample s {};
     ASSERT_EQ(parse_sample(R"({"class":"SAMPLE","seq":7,"time":1,"mono":2,"g":[0,0,1],"pitch":0,"roll":0,)"
                            R"("calibrated":false,"saturated":true,"gap":true,"dropped":12,)"
-                           R"("inclination":0.5,"reference":{"applied":true,"angles":[1,[2]]}})",
+                           R"("inclination":0.5,"unknown_member":{"applied":true,"angles":[1,[2]]}})",
                   s),
         0);
     EXPECT_EQ(s.flags, ACCELD_SAMPLE_SATURATED | ACCELD_SAMPLE_GAP);

@@ -63,6 +63,8 @@ const char* acceld_strerror(int error);
 /* struct acceld_sample.flags */
 #define ACCELD_SAMPLE_SATURATED (1u << 0) /* a device sample in the block sat at the end of the range */
 #define ACCELD_SAMPLE_GAP (1u << 1) /* device samples were lost just before this one */
+/* a zero reference applies: g and the angles are relative to it (the device frame's: frame_*) */
+#define ACCELD_SAMPLE_REFERENCE (1u << 2)
 
 /* struct acceld_sample.fields: which of the members that a SAMPLE may lack this one had. */
 #define ACCELD_FIELD_RAW (1u << 0)
@@ -70,6 +72,7 @@ const char* acceld_strerror(int error);
 #define ACCELD_FIELD_AVERAGED (1u << 2)
 #define ACCELD_FIELD_HEALTH (1u << 3)
 #define ACCELD_FIELD_INCLINATION (1u << 4)
+#define ACCELD_FIELD_FRAME_ANGLES (1u << 5)
 
 /* The calibration's health verdict on calibrated samples (STATUS calibration.health). */
 enum acceld_health {
@@ -102,7 +105,11 @@ struct acceld_sample {
     bool calibrated; /* whether a calibration was applied */
     uint8_t reserved_bytes[7];
     double inclination; /* degrees: the z axis's angle from vertical (ACCELD_FIELD_INCLINATION) */
-    double reserved[9]; /* zero; room for the fields the protocol adds */
+    /* With a zero reference, the angles in the device frame (ACCELD_FIELD_FRAME_ANGLES), degrees. */
+    double frame_pitch;
+    double frame_roll;
+    double frame_inclination;
+    double reserved[6]; /* zero; room for the fields the protocol adds */
 };
 
 /* An open connection to acceld. */
