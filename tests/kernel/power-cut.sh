@@ -148,8 +148,9 @@ pc_op_export() { # accelctl writes the file itself, onto the same file system
         return 1
     }
 }
-pc_op_reset() {
-    timeout 20 accelctl --socket "$pc_socket" calibration reset >"$pc_root/op.out" 2>&1 &
+# pc_daemon_op ARGS...: accelctl ARGS, a request the daemon answers with a save (or an unlink) of its own.
+pc_daemon_op() {
+    timeout 20 accelctl --socket "$pc_socket" "$@" >"$pc_root/op.out" 2>&1 &
     pc_client=$!
     pc_step "$(pc_daemon_pid)" "$pc_client" || return
     wait "$pc_client" || {
@@ -157,6 +158,7 @@ pc_op_reset() {
         return 1
     }
 }
+pc_op_reset() { pc_daemon_op calibration reset; }
 
 pc_op_level_zero() { # a relative zero on the player's still board (level.capture_s of samples)
     local out=$pc_root/op.out
@@ -169,15 +171,7 @@ pc_op_level_zero() { # a relative zero on the player's still board (level.captur
         return 1
     }
 }
-pc_op_level_clear() {
-    timeout 20 accelctl --socket "$pc_socket" level clear >"$pc_root/op.out" 2>&1 &
-    pc_client=$!
-    pc_step "$(pc_daemon_pid)" "$pc_client" || return
-    wait "$pc_client" || {
-        cat "$pc_root/op.out"
-        return 1
-    }
-}
+pc_op_level_clear() { pc_daemon_op level clear; }
 
 declare -A pc_value=() # pc_value[KEY|SUBJECT]: the subject after operation KEY (0: before the first)
 # pc_run_op NAME: the operation, again (twice at most) when accelctl gave up waiting for the daemon's
