@@ -7,6 +7,7 @@ add_library(acceld_cli STATIC
   alarm_text.cpp
   client_commands.cpp
   daemon_wait.cpp
+  level_command.cpp
   exit_codes.cpp
   fit_command.cpp
   noise_command.cpp

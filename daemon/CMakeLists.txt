@@ -12,12 +12,16 @@ set(daemon_sources
     fanout.cpp
     health_watch.cpp
     iio_backend.cpp
+    level_controller.cpp
+    level_session.cpp
+    level_store.cpp
     listener.cpp
     log.cpp
     sensor_runtime.cpp
     sensor_source.cpp
     server.cpp
     service_status.cpp
+    steady_reads.cpp
     tilt_alarms.cpp)
 add_library(acceld_daemon STATIC ${daemon_sources})
 target_compile_definitions(acceld_daemon PUBLIC ACCELD_VERSION="${PROJECT_VERSION}")

@@ -18,6 +18,9 @@
 
 namespace acceld::daemon {
 
+// Hands turning a device shake it by a few hundredths of a g.
+constexpr double kTurnTremorG = 0.05;
+
 struct SensorRuntime::Impl {
     Config config;
     std::unique_ptr<RingBuffer<driver::DeviceSample>> device_ring;
@@ -27,6 +30,7 @@ struct SensorRuntime::Impl {
     uint64_t seen = 0; // ring position after the last service()
     std::string scheduling = "normal"; // the event loop's, once use_realtime_priority() chose
     std::atomic<bool> replay_started { false };
+    sim::Placement placement; // --simulate: where the simulated device stands
     // Counts per g as the daemon took them at start, and the last value warned about.
     double start_lsb_per_g = 0;
     mutable double warned_lsb_per_g = 0;
@@ -46,6 +50,9 @@ Result<std::unique_ptr<SensorRuntime>> SensorRuntime::create(const Config& confi
         return Error(EINVAL, "sensor: no backend");
     auto impl = std::make_unique<Impl>();
     impl->config = config;
+    const SimulationConfig& simc = config.simulation;
+    impl->placement = { simc.mount_pitch_deg, simc.mount_roll_deg, simc.surface_pitch_deg,
+        simc.surface_roll_deg, simc.yaw_deg };
     impl->source = std::move(source);
     impl->backend = impl->source.backend.get();
     impl->seen = impl->backend->ring().next_position();
@@ -197,6 +204,18 @@ void SensorRuntime::move_to(const Eigen::Vector3d& direction, double transition_
 {
     if (simulated())
         impl_->source.simulated->move_to(direction, transition_s);
+}
+
+bool SensorRuntime::turn_simulated(double yaw_deg, double transition_s)
+{
+    if (!simulated())
+        return false;
+    sim::Placement to = impl_->placement;
+    to.yaw_deg += yaw_deg;
+    impl_->source.simulated->set_motion(std::make_shared<sim::PlacementMove>(
+        impl_->placement, to, transition_s, kTurnTremorG, impl_->config.simulation.seed));
+    impl_->placement = to;
+    return true;
 }
 
 bool SensorRuntime::replaying() const

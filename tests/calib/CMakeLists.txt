@@ -15,6 +15,8 @@ add_executable(calib_tests
   calibration_health_test.cpp
   noise_report_test.cpp
   reading_test.cpp
+  steady_reading_test.cpp
+  tilt_reference_test.cpp
   pose_design_test.cpp
   tilt_alarm_test.cpp
   least_squares_test.cpp

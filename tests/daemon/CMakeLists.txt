@@ -10,6 +10,8 @@ add_executable(daemon_tests
   health_test.cpp
   iio_backend_test.cpp
   iio_end_to_end_test.cpp
+  level_end_to_end_test.cpp
+  level_test.cpp
   native_watch_test.cpp
   noise_command_test.cpp
   protocol_test.cpp
