@@ -610,7 +610,7 @@ pc_cut_here() { # N: the stepper's Nth stop in this operation; at the drawn one,
 }
 pc_live_moments=()
 pc_live_cut() { # I: an export or a reset, the power cut at one of its steps drawn at random
-    local i=$1 op steps rc rule changed
+    local i=$1 op steps rc rule changed subject
     if [ "$(pc_probe_calibration)" = none ]; then # nothing to export or reset: the old file back, synced
         install -o acceld -g acceld -m 0644 "$pc_root/old-calibration.json" "$pc_fs/state/calibration.json" &&
             sync -f "$pc_fs/state/calibration.json" && kill -HUP "$pc_hand_pid"
@@ -620,8 +620,9 @@ pc_live_cut() { # I: an export or a reset, the power cut at one of its steps dra
     if [ $((RANDOM % 2)) -eq 0 ]; then op=export steps=4 changed=export; else op=reset steps=2 changed=calibration; fi
     pc_live_at=$((RANDOM % steps + 1)) pc_live_step=0 pc_live_kind=""
     pc_probe_all "live$i-old"
-    pc_value["live$i-new|calibration"]=${pc_value[live$i-old|calibration]}
-    pc_value["live$i-new|export"]=${pc_value[live$i-old|export]}
+    for subject in "${pc_subjects[@]}"; do # what the operation does not change stays as it was
+        pc_value["live$i-new|$subject"]=${pc_value[live$i-old|$subject]}
+    done
     if [ $op = export ]; then
         timeout 10 accelctl --socket "$pc_socket" calibration export "$pc_root/expected.json" >/dev/null
         pc_value["live$i-new|export"]=$(pc_export=$pc_root/expected.json pc_probe_export)
