@@ -4,8 +4,7 @@
 # packages, runs the tests but the hardening suite under qemu-user (CMAKE_CROSSCOMPILING_EMULATOR) and builds
 # acceld_VERSION_arm64.deb, the package for a Raspberry Pi with a 64-bit OS, without building on the board,
 # with the client libraries' packages beside it (libacceld0, libacceld-dev, python3-acceld).
-# BUILD_DIR defaults to build-arm64; the acceld package's path is the last line. CROSS_BUILD_ONLY=1 stops
-# after the build (CI compiles the tree in the background, then runs this again for the tests and packages).
+# BUILD_DIR defaults to build-arm64; the acceld package's path is the last line.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$repo/build-arm64}
@@ -41,7 +40,6 @@ cmake -S "$repo" -B "$build" -DCMAKE_TOOLCHAIN_FILE="$repo/cmake/toolchain-arm64
   -DCMAKE_INSTALL_PREFIX=/usr -DCMAKE_BUILD_TYPE=RelWithDebInfo -DACCELD_WERROR=ON \
   -DACCELD_BUILD_BENCHMARKS=OFF -DACCELD_BUILD_HARDENING_TESTS=OFF "$@" >&2
 cmake --build "$build" -j"$(nproc)" >&2
-[ -z "${CROSS_BUILD_ONLY:-}" ] || exit 0
 # The hardening suite is left out, and not even compiled: under qemu-user the daemon's RSS is the
 # emulator's, and qemu does not pass SO_PEERGROUPS through, which the admin-group checks rely on. So are
 # the client libraries' end-to-end tests (label client: a daemon each, emulated, minutes of it); their
