@@ -53,10 +53,12 @@ if out=$(LD_LIBRARY_PATH=$libdir ./tilt 3) && [ "$(grep -cE "$pattern" <<<"$out"
 else
   not_ok "tilt (pkg-config build): '$out'"
 fi
-if LD_LIBRARY_PATH=$libdir ldd ./tilt | grep -q "$libdir/libacceld.so.0"; then
+# ldd's output whole first: under pipefail, grep -q leaving early can fail the pipe with ldd's SIGPIPE.
+deps=$(LD_LIBRARY_PATH=$libdir ldd ./tilt)
+if grep -q "$libdir/libacceld.so.0" <<<"$deps"; then
   ok "it runs on the installed libacceld.so.0"
 else
-  not_ok "tilt does not use the installed library: $(LD_LIBRARY_PATH=$libdir ldd ./tilt | grep acceld)"
+  not_ok "tilt does not use the installed library: $(grep acceld <<<"$deps")"
 fi
 if out=$("$example_tilt" 2) && [ "$(grep -cE "$pattern" <<<"$out")" = 2 ]; then
   ok "examples/tilt (in-tree build) prints two samples"
