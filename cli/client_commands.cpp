@@ -606,7 +606,7 @@ void add_client_commands(CLI::App& app, ClientOptions& o, int& exit_code)
     read->add_option("--average", *average,
             "a steady reading: the mean over SECONDS of samples with standard errors, and whether the "
             "device stayed still")
-        ->check(CLI::Range(protocol::kMinAverageS, protocol::kMaxAverageS));
+        ->check(number_in(protocol::kMinAverageS, protocol::kMaxAverageS));
     read->add_flag("--json", o.json, "print the SAMPLE (or STEADY) object");
     read->callback(
         [&o, &exit_code, average] { exit_code = *average > 0 ? cmd_steady_read(o, *average) : cmd_read(o); });

@@ -299,10 +299,11 @@ TEST(EndToEnd, AccelctlRefusesNumericOptionsThatAreNotFiniteNumbersInRange)
 {
     const std::string socket = "/tmp/acceld-no-such.sock";
     const std::string input = ACCELD_SOURCE_DIR "/tests/data/acc_log.csv";
-    const std::vector<std::vector<std::string>> commands = { { "watch", "--rate" }, { "watch", "--count" },
-        { "calibrate", "--free", "--duration" }, { "calibrate", "--poses" }, { "noise", "--duration" },
-        { "noise", "--input", input, "--rate" }, { "noise", "--input", input, "--lsb-per-g" },
-        { "fit", "--input", input, "--window" }, { "fit", "--input", input, "--seed" } };
+    const std::vector<std::vector<std::string>> commands
+        = { { "watch", "--rate" }, { "watch", "--count" }, { "calibrate", "--free", "--duration" },
+              { "calibrate", "--poses" }, { "noise", "--duration" }, { "noise", "--input", input, "--rate" },
+              { "noise", "--input", input, "--lsb-per-g" }, { "fit", "--input", input, "--window" },
+              { "fit", "--input", input, "--seed" }, { "read", "--average" } };
     for (const auto& command : commands) {
         for (const char* value : { "nan", "NaN", "inf", "-inf", "1e999" }) {
             std::vector<std::string> argv = { ACCELCTL_BINARY, "--socket", socket };
