@@ -7,11 +7,60 @@
 #include <CLI/CLI.hpp>
 #pragma GCC diagnostic pop
 
+#include <cerrno>
+#include <climits>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
 #include "cli/client_commands.h"
 #include "cli/fit_command.h"
 #include "cli/noise_command.h"
 #include "cli/probe_command.h"
-#include "mqtt/fleet_command.h"
+
+namespace {
+
+// accelctl-fleet beside this program (a build tree), else where the package installs it.
+std::string fleet_program()
+{
+    char self[PATH_MAX];
+    const ssize_t n = ::readlink("/proc/self/exe", self, sizeof self - 1);
+    if (n > 0) {
+        std::string beside(self, static_cast<size_t>(n));
+        beside = beside.substr(0, beside.rfind('/') + 1) + "accelctl-fleet";
+        if (::access(beside.c_str(), X_OK) == 0)
+            return beside;
+    }
+    return ACCELD_LIBEXECDIR "/accelctl-fleet";
+}
+
+// `accelctl fleet` is accelctl-fleet, run in this process's place with the same arguments: loading
+// libmosquitto and OpenSSL into every accelctl command would cost each a few milliseconds at start.
+void add_fleet_command(CLI::App& app, int& exit_code)
+{
+    auto* fleet = app.add_subcommand("fleet", "show every board publishing through acceld-mqtt on a broker");
+    fleet->prefix_command();
+    fleet->set_help_flag(); // `accelctl fleet --help` is accelctl-fleet's
+    fleet->callback([fleet, &exit_code] {
+        const std::string program = fleet_program();
+        std::vector<std::string> args { "accelctl", "fleet" };
+        for (const std::string& a : fleet->remaining())
+            args.push_back(a);
+        std::vector<char*> argv;
+        for (std::string& a : args)
+            argv.push_back(a.data());
+        argv.push_back(nullptr);
+        std::fflush(stdout);
+        ::execv(program.c_str(), argv.data());
+        std::fprintf(stderr, "accelctl fleet: cannot run %s: %s\n", program.c_str(), std::strerror(errno));
+        exit_code = 69; // EX_UNAVAILABLE
+    });
+}
+
+} // namespace
 
 int main(int argc, char** argv)
 {
@@ -23,7 +72,7 @@ int main(int argc, char** argv)
     acceld::cli::add_probe_command(app, exit_code);
     acceld::cli::add_fit_command(app, exit_code);
     acceld::cli::add_noise_command(app, client, exit_code);
-    acceld::mqtt::add_fleet_command(app, exit_code);
+    add_fleet_command(app, exit_code);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
