@@ -85,6 +85,41 @@ void mark_pileups(const Recording& rec, std::vector<bool>& mask)
     }
 }
 
+// Sums of h - origin over [a, b) from one prefix sum per 64 samples and the samples after it: a 64th of
+// the memory of a prefix sum per sample (24 bytes a sample, once the detector's largest buffer, and at the
+// cost of a page fault per 4 KiB touched), and the same sums in the same order, so the same roundings.
+class RangeSums {
+public:
+    RangeSums(const std::vector<Vec3>& h, const Vec3& origin)
+        : h_(h)
+        , origin_(origin)
+    {
+        blocks_.reserve(h.size() / kBlock + 1);
+        Vec3 running = Vec3::Zero();
+        for (size_t i = 0; i < h.size(); ++i) {
+            if (i % kBlock == 0)
+                blocks_.push_back(running);
+            running = running + (h[i] - origin);
+        }
+        if (h.size() % kBlock == 0)
+            blocks_.push_back(running);
+    }
+    Vec3 sum(size_t a, size_t b) const { return prefix(b) - prefix(a); }
+
+private:
+    static constexpr size_t kBlock = 64;
+    Vec3 prefix(size_t i) const
+    {
+        Vec3 s = blocks_[i / kBlock];
+        for (size_t k = i - i % kBlock; k < i; ++k)
+            s = s + (h_[k] - origin_);
+        return s;
+    }
+    const std::vector<Vec3>& h_;
+    Vec3 origin_;
+    std::vector<Vec3> blocks_;
+};
+
 // Wilson-Hilferty: the quantile of chi^2 with k degrees of freedom at the standard normal quantile z.
 double chi_square_quantile(double k, double z)
 {
@@ -132,54 +167,23 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
     out.saturated
         = static_cast<size_t>(std::count(out.saturated_mask.begin(), out.saturated_mask.end(), true));
 
-    // Prefix sums of values relative to the first sample (keeps 32768-offset counts well conditioned), for
-    // the means of windows and intervals; of saturated samples, when there are any, so that a window
-    // holding one is never still.
+    // Sums of values relative to the first sample (keeps 32768-offset counts well conditioned), for the
+    // means of windows and intervals; prefix sums of saturated samples, when there are any, so that a
+    // window holding one is never still.
     const Vec3 origin = rec.h[0];
-    std::vector<Vec3> s1(n + 1, Vec3::Zero());
-    for (size_t i = 0; i < n; ++i)
-        s1[i + 1] = s1[i] + (rec.h[i] - origin);
+    const RangeSums sums(rec.h, origin);
     std::vector<uint32_t> sat(out.saturated > 0 ? n + 1 : 0, 0);
     for (size_t i = 0; i + 1 < sat.size(); ++i)
         sat[i + 1] = sat[i] + (out.saturated_mask[i] ? 1 : 0);
     // Sum over axes of the variance of samples [a, b), about their own mean (exact zero when still).
     auto variance = [&](size_t a, size_t b) {
         const double m = static_cast<double>(b - a);
-        const Vec3 mean = origin + (s1[b] - s1[a]) / m;
+        const Vec3 mean = origin + sums.sum(a, b) / m;
         double sum = 0;
         for (size_t i = a; i < b; ++i)
             sum += (rec.h[i] - mean).squaredNorm();
         return sum / m;
     };
-
-    // Variance of every window [s, s + window), from sums over the window slid along (a prefix sum of
-    // squares would carry the whole recording's magnitude into every window: its rounding, not the data,
-    // would then set the variance of a noise-free hold). The sums start again from the samples every 256
-    // windows, so that rounding does not accumulate.
-    const size_t w = out.window;
-    const size_t starts = n - w + 1;
-    std::vector<double> wv(starts);
-    {
-        Vec3 sum = Vec3::Zero(), sq = Vec3::Zero();
-        const double m = static_cast<double>(w);
-        for (size_t s = 0; s < starts; ++s) {
-            if (s % 256 == 0) {
-                sum.setZero();
-                sq.setZero();
-                for (size_t i = s; i < s + w; ++i) {
-                    const Vec3 d = rec.h[i] - origin;
-                    sum += d;
-                    sq += d.cwiseProduct(d);
-                }
-            } else {
-                const Vec3 in = rec.h[s + w - 1] - origin, gone = rec.h[s - 1] - origin;
-                sum += in - gone;
-                sq += in.cwiseProduct(in) - gone.cwiseProduct(gone);
-            }
-            const Vec3 mean = sum / m;
-            wv[s] = std::max(0.0, (sq / m - mean.cwiseProduct(mean)).sum());
-        }
-    }
 
     // White noise from first differences: var(h[i+1] - h[i]) = 2 var(noise); the median makes it blind to
     // the few large steps of motion. median(chi^2_1) = 0.4549.
@@ -212,6 +216,55 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
         resolution_sq += r * r;
     }
 
+    // Slow motion shows as a trend more than as variance: the means of a still window's two halves differ
+    // by noise alone, |d|^2 ~ (2 sigma^2 / half) chi^2_3, here held under chi^2_3 = 50 (p ~ 1e-10: a long
+    // recording has millions of overlapping windows).
+    const size_t w = out.window;
+    const size_t half = w / 2;
+    const double noise_total = std::max(out.noise_variance, resolution_sq);
+    const double max_trend_sq = 50.0 * 2.0 * (noise_total / 3.0) / static_cast<double>(half);
+
+    // Variance of every window [s, s + window), from sums over the window slid along (a prefix sum of
+    // squares would carry the whole recording's magnitude into every window: its rounding, not the data,
+    // would then set the variance of a noise-free hold), and whether the window passes the trend and
+    // saturation tests, from the sums of its two halves slid along with it. The sums start again from the
+    // samples every 256 windows, so that rounding does not accumulate.
+    const size_t starts = n - w + 1;
+    std::vector<double> wv(starts);
+    std::vector<char> still(starts);
+    {
+        Vec3 sum = Vec3::Zero(), sq = Vec3::Zero(), first = Vec3::Zero(), last = Vec3::Zero();
+        const double m = static_cast<double>(w);
+        const double halves = static_cast<double>(half * half);
+        for (size_t s = 0; s < starts; ++s) {
+            if (s % 256 == 0) {
+                sum.setZero();
+                sq.setZero();
+                first.setZero();
+                last.setZero();
+                for (size_t i = s; i < s + w; ++i) {
+                    const Vec3 d = rec.h[i] - origin;
+                    sum += d;
+                    sq += d.cwiseProduct(d);
+                    if (i < s + half)
+                        first += d;
+                    if (i >= s + w - half)
+                        last += d;
+                }
+            } else {
+                const Vec3 in = rec.h[s + w - 1] - origin, gone = rec.h[s - 1] - origin;
+                sum += in - gone;
+                sq += in.cwiseProduct(in) - gone.cwiseProduct(gone);
+                first += (rec.h[s + half - 1] - origin) - gone;
+                last += in - (rec.h[s + w - half - 1] - origin);
+            }
+            const Vec3 mean = sum / m;
+            wv[s] = std::max(0.0, (sq / m - mean.cwiseProduct(mean)).sum());
+            still[s] = (sat.empty() || sat[s + w] == sat[s])
+                && (noise_total == 0 || (last - first).squaredNorm() / halves <= max_trend_sq);
+        }
+    }
+
     double base = 0;
     if (options.init_still_s > 0 && rec.has_time()) {
         size_t end = 0;
@@ -241,22 +294,10 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
     // An interval is a chain of overlapping still windows, and covers every sample of them: a hold of
     // three samples at 1 Hz is one window, and a sample near a hold's end is still even though the window
     // centred on it reaches into the motion. Adjacent chains are separate poses.
-    // Slow motion shows as a trend more than as variance: the means of a still window's two halves differ
-    // by noise alone, |d|^2 ~ (2 sigma^2 / half) chi^2_3, here held under chi^2_3 = 50 (p ~ 1e-10: a long
-    // recording has millions of overlapping windows).
-    const size_t half = w / 2;
-    const double noise_total = std::max(out.noise_variance, resolution_sq);
-    const double max_trend_sq = 50.0 * 2.0 * (noise_total / 3.0) / static_cast<double>(half);
-    auto trend_sq = [&](size_t k) {
-        return ((s1[k + w] - s1[k + w - half]) - (s1[k + half] - s1[k])).squaredNorm()
-            / static_cast<double>(half * half);
-    };
-    std::vector<char> still(starts);
     std::vector<double>& still_variances = diffs; // its room is free again
     still_variances.clear();
     for (size_t k = 0; k < starts; ++k) {
-        still[k] = wv[k] <= out.threshold && (sat.empty() || sat[k + w] == sat[k])
-            && (noise_total == 0 || trend_sq(k) <= max_trend_sq);
+        still[k] = still[k] && wv[k] <= out.threshold;
         if (still[k])
             still_variances.push_back(wv[k]);
     }
@@ -272,7 +313,7 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
         if (j <= i)
             return;
         auto mean_of
-            = [&](size_t a, size_t b) { return Vec3(origin + (s1[b] - s1[a]) / static_cast<double>(b - a)); };
+            = [&](size_t a, size_t b) { return Vec3(origin + sums.sum(a, b) / static_cast<double>(b - a)); };
         // A hold that does not scatter at all (noise-free data, or noise far below the resolution) repeats
         // one value exactly (in three quarters of its samples or more), and an end sample off it, by however
         // little, is already the move: kept, it would bias the mean (a smooth move leaves its hold by less
@@ -326,7 +367,7 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
         size_t e = s;
         while (e + 1 < starts && still[e + 1])
             ++e;
-        auto mean_of = [&](size_t a, size_t b) { return Vec3((s1[b] - s1[a]) / static_cast<double>(b - a)); };
+        auto mean_of = [&](size_t a, size_t b) { return Vec3(sums.sum(a, b) / static_cast<double>(b - a)); };
         if (pending && s < pending->second
             && (mean_of(pending->first, pending->second) - mean_of(s, e + w)).squaredNorm() <= trim_sq) {
             pending->second = e + w;
