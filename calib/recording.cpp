@@ -13,7 +13,6 @@
 #include <optional>
 
 #include <fcntl.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -221,6 +220,56 @@ bool fast_line(std::string_view line, char delimiter, bool decimal_comma, const 
     return true;
 }
 
+// A whole data line read in place, without finding its end first: fields in the common decimal form,
+// separated by the delimiter (blanks around it allowed) or, with ' ', by runs of blanks; fields past the
+// needed ones are skipped, as the line-by-line path does. `role_by_field` is the role (0..3 = t, x, y, z;
+// -1 none) of each needed field. Returns the start of the next line, or nullptr for anything else (a
+// comment, an empty or quoted line, another number form, a decimal comma), which the line-by-line path
+// then reads or reports.
+const char* fast_record(const char* p, const char* end, char delimiter, const std::vector<int>& role_by_field,
+    std::array<double, 4>& values)
+{
+    const bool spaces = delimiter == ' ';
+    auto blank = [&](char c) { return c == ' ' || (c == '\t' && delimiter != '\t'); };
+    for (size_t field = 0; field < role_by_field.size(); ++field) {
+        if (field > 0 && !spaces) {
+            while (p < end && blank(*p))
+                ++p;
+            if (p == end || *p != delimiter)
+                return nullptr;
+            ++p;
+        }
+        while (p < end && blank(*p))
+            ++p;
+        const int role = role_by_field[field];
+        if (role >= 0) {
+            double value = 0;
+            p = fast_decimal(p, end, value);
+            if (!p)
+                return nullptr;
+            values[static_cast<size_t>(role)] = value;
+        } else {
+            const char* const token = p;
+            while (p < end && *p != delimiter && *p != '\n' && *p != '\r' && !(spaces && *p == '\t'))
+                ++p;
+            if (p == token)
+                return nullptr;
+        }
+        if (spaces && p < end && *p != ' ' && *p != '\t' && *p != '\r' && *p != '\n')
+            return nullptr;
+    }
+    while (p < end && (*p == ' ' || *p == '\t' || *p == '\r'))
+        ++p;
+    if (p == end)
+        return end;
+    if (*p == '\n')
+        return p + 1;
+    if (!spaces && *p != delimiter)
+        return nullptr;
+    const void* newline = std::memchr(p, '\n', static_cast<size_t>(end - p));
+    return newline ? static_cast<const char*>(newline) + 1 : end;
+}
+
 bool looks_numeric(const std::vector<std::string_view>& fields, bool decimal_comma)
 {
     return !fields.empty() && std::all_of(fields.begin(), fields.end(), [&](std::string_view f) {
@@ -312,24 +361,75 @@ Units parse_units(std::string_view text)
     return Units::kUnknown;
 }
 
-Result<Recording> parse_recording(std::string_view text, std::string_view source)
-{
-    Recording rec;
-    rec.source = std::string(source);
-    rec.h.reserve(text.size() / 40 + 16);
+namespace {
 
+// The reader of a recording's lines, fed a piece at a time: the file is read in pieces into one buffer
+// (no mapping of the whole file, whose pages would each cost a fault, and no copy of it), and each piece
+// ends at a line's end but for the last.
+class RecordingParser {
+public:
+    RecordingParser(std::string_view name, size_t size_hint)
+        : source(name)
+    {
+        rec.source = std::string(name);
+        rec.h.reserve(size_hint / 40 + 16);
+        fields.reserve(16);
+    }
+
+    // Reads the lines of `text`: whole lines, or the input's last part.
+    Status feed(std::string_view text);
+
+    Result<Recording> finish()
+    {
+        if (rec.h.empty())
+            return Error(EINVAL, std::string(source) + ": no samples");
+        return std::move(rec);
+    }
+
+private:
+    void know_layout()
+    {
+        layout_known = true;
+        needed_fields = static_cast<size_t>(*std::max_element(column.begin(), column.end())) + 1;
+        role_by_field.assign(needed_fields, -1);
+        for (size_t role = 0; role < 4; ++role)
+            if (column[role] >= 0)
+                role_by_field[static_cast<size_t>(column[role])] = static_cast<int>(role);
+    }
+
+    std::string_view source;
+    Recording rec;
     std::array<int, 4> column { -1, -1, -1, -1 }; // field index of t, x, y, z
     char delimiter = ' ';
     bool decimal_comma = false;
     bool layout_known = false;
     size_t needed_fields = 0;
     std::vector<std::string_view> fields;
-    fields.reserve(16);
-    static constexpr std::array<const char*, 4> kRoleNames = { "t", "x", "y", "z" };
-
-    size_t pos = 0;
+    std::vector<int> role_by_field; // of the needed fields, once the layout is known
     size_t line_no = 0;
+};
+
+Status RecordingParser::feed(std::string_view text)
+{
+    static constexpr std::array<const char*, 4> kRoleNames = { "t", "x", "y", "z" };
+    size_t pos = 0;
     while (pos < text.size()) {
+        if (layout_known && !decimal_comma) {
+            std::array<double, 4> v {};
+            const char* next
+                = fast_record(text.data() + pos, text.data() + text.size(), delimiter, role_by_field, v);
+            if (next) {
+                ++line_no;
+                pos = static_cast<size_t>(next - text.data());
+                if (column[0] >= 0) {
+                    if (!rec.t.empty() && !(v[0] >= rec.t.back()))
+                        return line_error(source, line_no, "time goes backwards");
+                    rec.t.push_back(v[0]);
+                }
+                rec.h.emplace_back(v[1], v[2], v[3]);
+                continue;
+            }
+        }
         size_t end = text.find('\n', pos);
         if (end == std::string_view::npos)
             end = text.size();
@@ -382,14 +482,12 @@ Result<Recording> parse_recording(std::string_view text, std::string_view source
                     rec.units = parse_units(unit);
                 if (column[0] >= 0)
                     rec.t.reserve(rec.h.capacity());
-                layout_known = true;
-                needed_fields = static_cast<size_t>(*std::max_element(column.begin(), column.end())) + 1;
+                know_layout();
                 continue;
             }
             if (column[0] >= 0)
                 rec.t.reserve(rec.h.capacity());
-            layout_known = true;
-            needed_fields = static_cast<size_t>(*std::max_element(column.begin(), column.end())) + 1;
+            know_layout();
         }
 
         std::array<double, 4> v {};
@@ -429,9 +527,17 @@ Result<Recording> parse_recording(std::string_view text, std::string_view source
         }
         rec.h.emplace_back(v[1], v[2], v[3]);
     }
-    if (rec.h.empty())
-        return Error(EINVAL, std::string(source) + ": no samples");
-    return rec;
+    return {};
+}
+
+} // namespace
+
+Result<Recording> parse_recording(std::string_view text, std::string_view source)
+{
+    RecordingParser parser(source, text.size());
+    if (auto fed = parser.feed(text); !fed)
+        return fed.error();
+    return parser.finish();
 }
 
 Result<Recording> load_recording(const std::string& path)
@@ -442,19 +548,41 @@ Result<Recording> load_recording(const std::string& path)
         return file.error();
     if (file->size() == 0)
         return Error(EINVAL, path + ": empty file");
-    // Mapped rather than read: no zero-fill and no copy of a file that is parsed once.
-    const size_t size = file->size();
-    // Populated at once: one call instead of a page fault per 4 KiB as the parser walks the text.
-    void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, file->fd(), 0);
-    if (map == MAP_FAILED)
-        return Error::from_errno(errno, "mapping " + path);
-    struct Unmapper {
-        void* p;
-        size_t n;
-        ~Unmapper() { ::munmap(p, n); }
-    } unmapper { map, size };
-    const std::string_view text(static_cast<const char*>(map), size);
-    return parse_recording(text, path);
+    RecordingParser parser(path, file->size());
+    // 64 KiB pieces: read(2) copies from the page cache into the same few pages, which costs less than
+    // mapping the file (a page-table entry per 4 KiB of it). A line longer than the buffer grows it.
+    std::vector<char> buffer(64 * 1024);
+    size_t held = 0; // the start of a line, carried to the next piece
+    size_t total = 0;
+    while (true) {
+        if (held == buffer.size())
+            buffer.resize(2 * buffer.size());
+        const ssize_t got = ::read(file->fd(), buffer.data() + held, buffer.size() - held);
+        if (got < 0 && errno == EINTR)
+            continue;
+        if (got < 0)
+            return Error::from_errno(errno, "reading " + path);
+        if (got == 0)
+            break;
+        total += static_cast<size_t>(got);
+        if (total > kMaxFileBytes)
+            return Error(EFBIG, path + ": larger than " + std::to_string(kMaxFileBytes >> 20) + " MiB");
+        const size_t filled = held + static_cast<size_t>(got);
+        const void* last = ::memrchr(buffer.data(), '\n', filled);
+        if (!last) {
+            held = filled;
+            continue;
+        }
+        const size_t whole = static_cast<size_t>(static_cast<const char*>(last) - buffer.data()) + 1;
+        if (auto fed = parser.feed(std::string_view(buffer.data(), whole)); !fed)
+            return fed.error();
+        std::memmove(buffer.data(), buffer.data() + whole, filled - whole);
+        held = filled - whole;
+    }
+    if (held > 0)
+        if (auto fed = parser.feed(std::string_view(buffer.data(), held)); !fed)
+            return fed.error();
+    return parser.finish();
 }
 
 } // namespace acceld::calib
