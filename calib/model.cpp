@@ -66,19 +66,35 @@ double fitness(const FitPoints& points, const Coefficients& c)
     const double* z = points.z.data();
     const double* w = points.w.data();
     const size_t n = points.size();
-    double sum = 0;
-    double wsum = 0;
-    // Plain loop over arrays: the compiler vectorises it (the library builds with -fno-math-errno).
-    for (size_t i = 0; i < n; ++i) {
+    // Two partial sums, of the even and the odd points: the two lanes of one SSE2 or NEON register, in
+    // Eigen's packets (a single sum would forbid that: floating-point addition is not associative). PSO
+    // spends most of its time here.
+    using Lanes = Eigen::Array2d;
+    Lanes sum = Lanes::Zero(), wsum = Lanes::Zero();
+    size_t i = 0;
+    for (; i + 1 < n; i += 2) {
+        const Lanes dx = Eigen::Map<const Lanes>(x + i) - bx;
+        const Lanes dy = Eigen::Map<const Lanes>(y + i) - by;
+        const Lanes dz = Eigen::Map<const Lanes>(z + i) - bz;
+        const Lanes weight = Eigen::Map<const Lanes>(w + i);
+        const Lanes gx = k00 * dx + k01 * dy + k02 * dz;
+        const Lanes gy = k10 * dx + k11 * dy + k12 * dz;
+        const Lanes gz = k20 * dx + k21 * dy + k22 * dz;
+        const Lanes e = 1.0 - (gx * gx + gy * gy + gz * gz).sqrt();
+        sum += weight * e * e;
+        wsum += weight;
+    }
+    if (i < n) {
         const double dx = x[i] - bx, dy = y[i] - by, dz = z[i] - bz;
         const double gx = k00 * dx + k01 * dy + k02 * dz;
         const double gy = k10 * dx + k11 * dy + k12 * dz;
         const double gz = k20 * dx + k21 * dy + k22 * dz;
         const double e = 1.0 - std::sqrt(gx * gx + gy * gy + gz * gz);
-        sum += w[i] * e * e;
-        wsum += w[i];
+        sum(0) += w[i] * e * e;
+        wsum(0) += w[i];
     }
-    return wsum > 0 ? sum / wsum : 0.0;
+    const double total = wsum.sum();
+    return total > 0 ? sum.sum() / total : 0.0;
 }
 
 InitialEstimate estimate_from_data(const FitPoints& points)
