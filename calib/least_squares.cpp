@@ -56,14 +56,32 @@ template <int NP> KRows<NP> k_rows(const Vec3& u)
 }
 
 // The Jacobian row at the raw point h: d|g|/dp. Returns |g|.
+// Written out: the standard errors take a row per sample, and Eigen's small products are calls here.
 template <int NP> double jacobian_row(const Coefficients& c, const Vec3& h, Vec<NP>& row)
 {
-    const Vec3 d = h - c.b;
-    const Vec3 g = c.K * d;
-    const double n = g.norm();
-    const Vec3 u = n > 0 ? Vec3(g / n) : Vec3::Zero();
-    row.template head<3>() = -(c.K.transpose() * u);
-    row.template tail<NP - 3>() = k_rows<NP>(u) * d;
+    const Mat3& K = c.K;
+    const double d0 = h(0) - c.b(0), d1 = h(1) - c.b(1), d2 = h(2) - c.b(2);
+    const double g0 = K(0, 0) * d0 + K(0, 1) * d1 + K(0, 2) * d2;
+    const double g1 = K(1, 0) * d0 + K(1, 1) * d1 + K(1, 2) * d2;
+    const double g2 = K(2, 0) * d0 + K(2, 1) * d1 + K(2, 2) * d2;
+    const double n = std::sqrt(g0 * g0 + g1 * g1 + g2 * g2);
+    const double u0 = n > 0 ? g0 / n : 0.0, u1 = n > 0 ? g1 / n : 0.0, u2 = n > 0 ? g2 / n : 0.0;
+    row(0) = -(K(0, 0) * u0 + K(1, 0) * u1 + K(2, 0) * u2);
+    row(1) = -(K(0, 1) * u0 + K(1, 1) * u1 + K(2, 1) * u2);
+    row(2) = -(K(0, 2) * u0 + K(1, 2) * u1 + K(2, 2) * u2);
+    if constexpr (NP == 9) { // k_rows<9>(u) d
+        row(3) = u0 * d0;
+        row(4) = u1 * d1;
+        row(5) = u2 * d2;
+        row(6) = u1 * d0 + u0 * d1;
+        row(7) = u2 * d0 + u0 * d2;
+        row(8) = u2 * d1 + u1 * d2;
+    } else { // k_rows<12>(u) d: u_j d_k, row-major
+        const double u[3] = { u0, u1, u2 }, d[3] = { d0, d1, d2 };
+        for (int j = 0; j < 3; ++j)
+            for (int k = 0; k < 3; ++k)
+                row(3 + 3 * j + k) = u[j] * d[k];
+    }
     return n;
 }
 
