@@ -167,17 +167,27 @@ MagnitudeStats magnitude_stats(const FitPoints& points, const Coefficients& c)
     const size_t n = points.size();
     if (n == 0)
         return s;
+    // |K (h - b)| computed twice rather than kept: two passes over the points cost less than a buffer of
+    // their size, whose pages would each be a fault.
+    auto magnitude = [&](size_t i) {
+        const double dx = points.x[i] - c.b(0), dy = points.y[i] - c.b(1), dz = points.z[i] - c.b(2);
+        const double gx = c.K(0, 0) * dx + c.K(0, 1) * dy + c.K(0, 2) * dz;
+        const double gy = c.K(1, 0) * dx + c.K(1, 1) * dy + c.K(1, 2) * dz;
+        const double gz = c.K(2, 0) * dx + c.K(2, 1) * dy + c.K(2, 2) * dz;
+        return std::sqrt(gx * gx + gy * gy + gz * gz);
+    };
     double sum = 0, sum_sq_err = 0;
-    std::vector<double> m(n);
     for (size_t i = 0; i < n; ++i) {
-        m[i] = c.apply(points.point(i)).norm();
-        sum += m[i];
-        sum_sq_err += (m[i] - 1) * (m[i] - 1);
+        const double m = magnitude(i);
+        sum += m;
+        sum_sq_err += (m - 1) * (m - 1);
     }
     s.mean = sum / static_cast<double>(n);
     double var = 0;
-    for (double v : m)
-        var += (v - s.mean) * (v - s.mean);
+    for (size_t i = 0; i < n; ++i) {
+        const double m = magnitude(i);
+        var += (m - s.mean) * (m - s.mean);
+    }
     s.std = std::sqrt(var / static_cast<double>(n));
     s.rms_error = std::sqrt(sum_sq_err / static_cast<double>(n));
     return s;
