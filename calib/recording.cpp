@@ -92,33 +92,37 @@ const char* fast_decimal(const char* p, const char* end, double& value)
         negative = *p == '-';
         ++p;
     }
-    uint64_t m = 0;
-    int digits = 0, exponent = 0;
-    bool any = false;
-    for (; p < end && *p >= '0' && *p <= '9'; ++p) {
-        any = true;
-        if (m == 0 && *p == '0')
-            continue;
-        if (++digits > 19)
-            return nullptr;
+    // Leading zeros are not significant digits: skipped before the digits are counted, in the integer
+    // part and, when it is zero, at the start of the fraction.
+    auto digit = [&](const char* q) { return q < end && static_cast<unsigned>(*q - '0') <= 9; };
+    uint64_t m = 0; // wraps past 19 digits, which are refused below
+    const char* const integer = p;
+    while (p < end && *p == '0')
+        ++p;
+    const char* significant = p;
+    for (; digit(p); ++p)
         m = 10 * m + static_cast<uint64_t>(*p - '0');
-    }
+    ptrdiff_t digits = p - significant;
+    bool any = p > integer;
+    int exponent = 0;
     if (p < end && *p == '.') {
         ++p;
-        const char* fraction = p;
-        for (; p < end && *p >= '0' && *p <= '9'; ++p) {
-            --exponent;
-            if (m == 0 && *p == '0')
-                continue;
-            if (++digits > 19)
-                return nullptr;
+        const char* const fraction = p;
+        if (m == 0)
+            while (p < end && *p == '0')
+                ++p;
+        significant = p;
+        for (; digit(p); ++p)
             m = 10 * m + static_cast<uint64_t>(*p - '0');
-        }
+        digits += p - significant;
         if (p == fraction)
             return nullptr;
+        if (p - fraction > 10000)
+            return nullptr;
+        exponent = -static_cast<int>(p - fraction);
         any = true;
     }
-    if (!any)
+    if (!any || digits > 19)
         return nullptr;
     if (p < end && (*p == 'e' || *p == 'E')) {
         ++p;
