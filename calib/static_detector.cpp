@@ -203,11 +203,11 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
     diffs.reserve(n);
     double resolution_sq = 0;
     for (int axis = 0; axis < 3; ++axis) {
-        diffs.resize(n - 1);
+        diffs.clear(); // filled by push_back: no pass zeroing it first
         double step = std::numeric_limits<double>::infinity();
         for (size_t i = 1; i < n; ++i) {
             const double d = rec.h[i](axis) - rec.h[i - 1](axis);
-            diffs[i - 1] = d * d;
+            diffs.push_back(d * d);
             if (d != 0)
                 step = std::min(step, std::abs(d));
         }
@@ -230,8 +230,10 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
     // saturation tests, from the sums of its two halves slid along with it. The sums start again from the
     // samples every 256 windows, so that rounding does not accumulate.
     const size_t starts = n - w + 1;
-    std::vector<double> wv(starts);
-    std::vector<char> still(starts);
+    std::vector<double> wv;
+    std::vector<char> still;
+    wv.reserve(starts);
+    still.reserve(starts);
     {
         Vec3 sum = Vec3::Zero(), sq = Vec3::Zero(), first = Vec3::Zero(), last = Vec3::Zero();
         const double m = static_cast<double>(w);
@@ -259,9 +261,9 @@ Result<StaticAnalysis> detect_static_intervals(const Recording& rec, const Stati
                 last += in - (rec.h[s + w - half - 1] - origin);
             }
             const Vec3 mean = sum / m;
-            wv[s] = std::max(0.0, (sq / m - mean.cwiseProduct(mean)).sum());
-            still[s] = (sat.empty() || sat[s + w] == sat[s])
-                && (noise_total == 0 || (last - first).squaredNorm() / halves <= max_trend_sq);
+            wv.push_back(std::max(0.0, (sq / m - mean.cwiseProduct(mean)).sum()));
+            still.push_back((sat.empty() || sat[s + w] == sat[s])
+                && (noise_total == 0 || (last - first).squaredNorm() / halves <= max_trend_sq));
         }
     }
 
