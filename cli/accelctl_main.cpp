@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <unistd.h>
@@ -68,11 +69,21 @@ int main(int argc, char** argv)
     app.require_subcommand(1);
     int exit_code = 0;
     acceld::cli::ClientOptions client;
-    acceld::cli::add_client_commands(app, client, exit_code);
-    acceld::cli::add_probe_command(app, exit_code);
-    acceld::cli::add_fit_command(app, exit_code);
-    acceld::cli::add_noise_command(app, client, exit_code);
-    add_fleet_command(app, exit_code);
+    // An offline command named first is the only one built: the options of every command cost each run
+    // about a millisecond at start, and a command's options come after its name (none falls through to
+    // accelctl's own). Anything else (a client command, --socket first, --help, a typo) builds them all.
+    const std::string_view first = argc > 1 ? argv[1] : "";
+    const bool all = first != "probe" && first != "fit" && first != "noise" && first != "fleet";
+    if (all)
+        acceld::cli::add_client_commands(app, client, exit_code);
+    if (all || first == "probe")
+        acceld::cli::add_probe_command(app, exit_code);
+    if (all || first == "fit")
+        acceld::cli::add_fit_command(app, exit_code);
+    if (all || first == "noise")
+        acceld::cli::add_noise_command(app, client, exit_code);
+    if (all || first == "fleet")
+        add_fleet_command(app, exit_code);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
