@@ -161,6 +161,47 @@ TEST(Recording, LoadsTheRealRecordings)
     EXPECT_FALSE(ck->has_time());
 }
 
+// A file is read in pieces: lines that straddle a piece's end, a line longer than a piece, CRLF, a missing
+// final newline and comments read exactly as the same text parsed whole, and an error far into the file
+// names its line.
+TEST(Recording, AFileReadInPiecesIsTheTextParsedWhole)
+{
+    char tmpl[] = "/tmp/acceld-recording-test-XXXXXX";
+    ASSERT_NE(::mkdtemp(tmpl), nullptr);
+    const std::string path = std::string(tmpl) + "/pieces.csv";
+    std::string text = "t,x,y,z\r\n# " + std::string(200000, 'c') + "\r\n";
+    std::mt19937_64 rng(5);
+    std::uniform_int_distribution<int> count(-2000, 2000), pad(0, 40);
+    for (int i = 0; i < 20000; ++i)
+        text += std::to_string(i) + ".5," + std::string(static_cast<size_t>(pad(rng)), ' ')
+            + std::to_string(count(rng)) + "," + std::to_string(count(rng)) + ".25,"
+            + std::to_string(count(rng)) + (i % 7 ? "\r\n" : "\n");
+    text += "20000,1,2,3"; // no final newline
+    auto write = [&](const std::string& content) {
+        std::FILE* f = std::fopen(path.c_str(), "wb");
+        ASSERT_NE(f, nullptr);
+        ASSERT_EQ(std::fwrite(content.data(), 1, content.size(), f), content.size());
+        std::fclose(f);
+    };
+    write(text);
+    auto loaded = load_recording(path);
+    auto whole = parse_recording(text, path);
+    ASSERT_TRUE(loaded.ok()) << loaded.error().message();
+    ASSERT_TRUE(whole.ok()) << whole.error().message();
+    ASSERT_EQ(loaded->size(), 20001u);
+    EXPECT_EQ(loaded->h, whole->h);
+    EXPECT_EQ(loaded->t, whole->t);
+    EXPECT_EQ(loaded->h.back(), Eigen::Vector3d(1, 2, 3));
+
+    text.insert(text.rfind("20000,"), "17,1,x,3\n");
+    write(text);
+    auto bad = load_recording(path);
+    ::unlink(path.c_str());
+    ::rmdir(tmpl);
+    ASSERT_FALSE(bad.ok());
+    EXPECT_NE(bad.error().message().find(":20003:"), std::string::npos) << bad.error().message();
+}
+
 TEST(Recording, UnitsNamesRoundTrip)
 {
     for (Units u : { Units::kCounts, Units::kG, Units::kMetresPerS2 })

@@ -9,6 +9,12 @@ gtest_discover_tests(mqtt_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS mqtt TIME
 # The fleet view against hostile payloads.
 target_sources(mqtt_tests PRIVATE fleet_view_test.cpp)
 
+# accelctl fleet is accelctl-fleet, which alone links libmosquitto.
+add_test(NAME mqtt.fleet_program
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fleet_program_test.sh $<TARGET_FILE:accelctl>
+                 $<TARGET_FILE:accelctl-fleet> ${CMAKE_INSTALL_FULL_LIBEXECDIR}/acceld/accelctl-fleet)
+set_tests_properties(mqtt.fleet_program PROPERTIES LABELS mqtt TIMEOUT 60)
+
 # The unit: systemd-analyze verify, and security at most 2.0.
 find_program(SYSTEMD_ANALYZE systemd-analyze)
 if(SYSTEMD_ANALYZE)
