@@ -210,7 +210,9 @@ opens the sensor's I2C bus directly, and *fit* calibrates from a recording file.
 *fleet* *--broker* _URL_ [_OPTIONS_]
 	Subscribe to the topics that *acceld-mqtt*(1) publishes on an MQTT broker and show every board:
 	its id, whether it is online, pitch, roll, |g|, whether it is calibrated, and the age of its last
-	message. The table refreshes every second until interrupted.
+	message. The table refreshes every second until interrupted. The fleet view is a program of its
+	own, _/usr/libexec/acceld/accelctl-fleet_, which *accelctl* runs in its place with the same
+	arguments: only it loads libmosquitto and OpenSSL.
 
 	*--broker* _URL_
 		*mqtt://HOST[:PORT]* or *mqtts://HOST[:PORT]*.
@@ -282,6 +284,10 @@ The codes follow *sysexits.h*:
 
 _/run/acceld/acceld.sock_
 	The daemon's socket; group *acceld* may connect.
+
+_/usr/libexec/acceld/accelctl-fleet_
+	The fleet view, which *accelctl fleet* runs (one beside *accelctl* comes first, as in a build
+	tree).
 
 # EXAMPLES
 
