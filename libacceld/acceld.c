@@ -22,6 +22,14 @@
 #include "line_parser.h"
 
 _Static_assert(sizeof(struct acceld_sample) == 224, "struct acceld_sample is part of the ABI");
+_Static_assert(sizeof(struct acceld_alarm) == 128, "struct acceld_alarm is part of the ABI");
+_Static_assert(sizeof(struct acceld_event) == 8 + 224 + 128 + 64, "struct acceld_event is part of the ABI");
+_Static_assert(sizeof(struct acceld_steady) == 8 * 18 + 8 + sizeof(const char*) + 64,
+    "struct acceld_steady is part of the ABI");
+_Static_assert(sizeof(struct acceld_reference) == 8 + 6 * sizeof(const char*) + 8 * 18 + 64,
+    "struct acceld_reference is part of the ABI");
+
+static const unsigned kWatchFlags = ACCELD_WATCH_RAW | ACCELD_WATCH_ALARMS | ACCELD_WATCH_NO_SAMPLES;
 
 static const char kDefaultSocket[] = "/run/acceld/acceld.sock";
 
@@ -207,7 +215,7 @@ int keep_reply(struct acceld_client* c, const char* text, size_t n, const char**
 // ----- the sample queue -------------------------------------------------------------------------
 
 // Keeps the SAMPLE just parsed for acceld_next(); the oldest gives way when the queue is full.
-void queue_sample(struct acceld_client* c)
+static void queue_sample(struct acceld_client* c)
 {
     struct acceld_sample s;
     if (acceld_line_sample(&c->line, &s) != 0)
@@ -221,11 +229,51 @@ void queue_sample(struct acceld_client* c)
     ++c->queue_len;
 }
 
+// An ALARM of the watch, kept likewise; alarms are never given up for samples.
+static void queue_alarm(struct acceld_client* c, const char* text, size_t n)
+{
+    struct acceld_alarm a;
+    if (alarm_from_line(c, text, n, &a) != 0)
+        return;
+    if (c->alarm_len == kAlarmQueueCapacity) {
+        c->alarm_head = (c->alarm_head + 1) % kAlarmQueueCapacity;
+        --c->alarm_len;
+        ++c->alarms_lost;
+    }
+    c->alarms[(c->alarm_head + c->alarm_len) % kAlarmQueueCapacity] = a;
+    ++c->alarm_len;
+}
+
+static int watching_samples(const struct acceld_client* c)
+{
+    return c->watching && !(c->watch_flags & ACCELD_WATCH_NO_SAMPLES);
+}
+
+static int watching_alarms(const struct acceld_client* c)
+{
+    return c->watching && (c->watch_flags & ACCELD_WATCH_ALARMS);
+}
+
+int keep_streamed(struct acceld_client* c, const char* text, size_t n)
+{
+    if (watching_samples(c) && is_class(c, "SAMPLE")) {
+        queue_sample(c);
+        return 1;
+    }
+    if (watching_alarms(c) && is_class(c, "ALARM")) {
+        queue_alarm(c, text, n);
+        return 1;
+    }
+    return 0;
+}
+
 static void clear_stream(struct acceld_client* c)
 {
     c->queue_head = c->queue_len = 0;
     c->queue_lost = 0;
     c->have_seq = 0;
+    c->alarm_head = c->alarm_len = 0;
+    c->alarms_lost = 0;
 }
 
 // Hands out a sample of the stream unless acceld_next() already delivered it or a newer one.
@@ -477,12 +525,10 @@ int transact(struct acceld_client* c, const char* request, size_t n, const char*
                 c->broken = 1;
             return r;
         }
-        const int sample = is_class(c, "SAMPLE");
-        if (sample && c->watching)
-            queue_sample(c);
+        const int streamed = keep_streamed(c, *text, *len);
         if (is_class(c, "ERROR"))
             return daemon_error(c);
-        if (want ? is_class(c, want) : !(sample && c->watching))
+        if (want ? is_class(c, want) : !streamed)
             return 0;
     }
 }
@@ -490,8 +536,12 @@ int transact(struct acceld_client* c, const char* request, size_t n, const char*
 static int send_watch(struct acceld_client* c, int64_t deadline)
 {
     char request[128];
-    const int n = format_request(c, request, sizeof request, "{\"cmd\":\"watch\",\"rate_hz\":%.17g%s}",
-        c->watch_rate, (c->watch_flags & ACCELD_WATCH_RAW) ? ",\"raw\":true" : "");
+    const unsigned f = c->watch_flags;
+    const int n = (f & ACCELD_WATCH_NO_SAMPLES)
+        ? format_request(c, request, sizeof request, "{\"cmd\":\"watch\",\"alarms\":true,\"samples\":false}")
+        : format_request(c, request, sizeof request, "{\"cmd\":\"watch\",\"rate_hz\":%.17g%s%s}",
+            c->watch_rate, (f & ACCELD_WATCH_RAW) ? ",\"raw\":true" : "",
+            (f & ACCELD_WATCH_ALARMS) ? ",\"alarms\":true" : "");
     if (n < 0)
         return n;
     char* text;
@@ -501,7 +551,11 @@ static int send_watch(struct acceld_client* c, int64_t deadline)
 
 ACCELD_EXPORT int acceld_watch(struct acceld_client* client, double rate_hz, unsigned flags)
 {
-    if (!client || !isfinite(rate_hz) || (flags & ~ACCELD_WATCH_RAW))
+    if (!client || !isfinite(rate_hz) || (flags & ~kWatchFlags))
+        return -EINVAL;
+    // Alarms alone: the daemon takes neither a rate nor raw samples with them.
+    if ((flags & ACCELD_WATCH_NO_SAMPLES)
+        && (!(flags & ACCELD_WATCH_ALARMS) || (flags & ACCELD_WATCH_RAW) || rate_hz != 0))
         return -EINVAL;
     const int was_watching = client->watching;
     const double old_rate = client->watch_rate;
@@ -572,24 +626,38 @@ ACCELD_EXPORT int acceld_status(struct acceld_client* client, const char** json,
 
 // ----- the stream -------------------------------------------------------------------------------
 
-ACCELD_EXPORT int acceld_next(struct acceld_client* client, struct acceld_sample* sample, int timeout_ms)
+// The next message of the stream: ACCELD_EVENT_SAMPLE with *sample filled, or, when `alarm` is not NULL,
+// ACCELD_EVENT_ALARM with *alarm; or a negative code. Queued alarms go before the queued samples they
+// came before (an ALARM precedes the SAMPLE that decided it); without `alarm` they are passed over.
+static int next_message(
+    struct acceld_client* c, struct acceld_sample* sample, struct acceld_alarm* alarm, int timeout_ms)
 {
-    if (!client || !sample)
-        return -EINVAL;
-    struct acceld_client* c = client;
-    if (!c->watching)
-        return -EINVAL;
     if (c->broken) {
         const int r = ensure_connected(c);
         if (r != 0)
             return r;
     }
-    while (c->queue_len > 0) {
-        const struct acceld_sample* s = &c->queue[c->queue_head];
+    for (;;) {
+        const struct acceld_sample* s = c->queue_len > 0 ? &c->queue[c->queue_head] : NULL;
+        if (c->alarm_len > 0) {
+            const struct acceld_alarm* a = &c->alarms[c->alarm_head];
+            if (!s || !(a->flags & ACCELD_ALARM_DECIDED) || a->seq <= s->seq) {
+                c->alarm_head = (c->alarm_head + 1) % kAlarmQueueCapacity;
+                --c->alarm_len;
+                if (!alarm)
+                    continue;
+                *alarm = *a;
+                alarm->dropped = c->alarms_lost;
+                c->alarms_lost = 0;
+                return ACCELD_EVENT_ALARM;
+            }
+        }
+        if (!s)
+            break;
         c->queue_head = (c->queue_head + 1) % kQueueCapacity;
         --c->queue_len;
         if (deliver(c, s, sample))
-            return 0;
+            return ACCELD_EVENT_SAMPLE;
     }
     const int64_t deadline = deadline_after(timeout_ms);
     for (;;) {
@@ -600,17 +668,43 @@ ACCELD_EXPORT int acceld_next(struct acceld_client* client, struct acceld_sample
             return -EAGAIN;
         if (r != 0)
             return r;
-        if (is_class(c, "SAMPLE")) {
-            struct acceld_sample s;
-            if ((r = acceld_line_sample(&c->line, &s)) != 0)
+        if (is_class(c, "SAMPLE") && watching_samples(c)) {
+            struct acceld_sample got;
+            if ((r = acceld_line_sample(&c->line, &got)) != 0)
                 return r;
-            if (deliver(c, &s, sample))
-                return 0;
+            if (deliver(c, &got, sample))
+                return ACCELD_EVENT_SAMPLE;
+        } else if (is_class(c, "ALARM") && alarm && watching_alarms(c)) {
+            if ((r = alarm_from_line(c, text, n, alarm)) != 0)
+                return r;
+            alarm->dropped = c->alarms_lost;
+            c->alarms_lost = 0;
+            return ACCELD_EVENT_ALARM;
         } else if (is_class(c, "ERROR")) {
             return daemon_error(c);
         }
         // Other classes (a late WATCH answer, objects this library does not know) are passed over.
     }
+}
+
+ACCELD_EXPORT int acceld_next(struct acceld_client* client, struct acceld_sample* sample, int timeout_ms)
+{
+    if (!client || !sample || !watching_samples(client))
+        return -EINVAL;
+    const int r = next_message(client, sample, NULL, timeout_ms);
+    return r < 0 ? r : 0;
+}
+
+ACCELD_EXPORT int acceld_next_event(struct acceld_client* client, struct acceld_event* event, int timeout_ms)
+{
+    if (!client || !event || !client->watching)
+        return -EINVAL;
+    memset(event, 0, sizeof *event);
+    const int r = next_message(client, &event->sample, &event->alarm, timeout_ms);
+    if (r < 0)
+        return r;
+    event->kind = r;
+    return 0;
 }
 
 ACCELD_EXPORT int acceld_reconnect(struct acceld_client* client, int timeout_ms)

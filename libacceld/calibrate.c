@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
-// libacceld's calibration session (acceld_calibrate): the request, the PROGRESS objects to the
-// callback, a cancel, and a wait that lasts as long as the daemon answers.
+// libacceld's sessions, a calibration (acceld_calibrate) and a zero reference (acceld_level_zero, in
+// level.c): the request, the PROGRESS objects to the callback, a cancel, and a wait that lasts as long
+// as the daemon answers.
 #define _GNU_SOURCE // locale_t, as in acceld.c
 #include <errno.h>
 #include <math.h>
@@ -85,35 +86,26 @@ static int calibrate_request(
     return (int)w;
 }
 
-// Sends calibrate_cancel once; the daemon confirms with a PROGRESS "cancelled".
-static int cancel_calibration(struct acceld_client* c, int* cancel_sent)
+// Sends the session's cancel once; the daemon confirms with a PROGRESS "cancelled".
+static int cancel_session(struct acceld_client* c, const char* cancel, int* cancel_sent)
 {
-    static const char cancel[] = "{\"cmd\":\"calibrate_cancel\"}\n";
     if (*cancel_sent)
         return 0;
     *cancel_sent = 1;
-    const int r = send_all(c, cancel, sizeof cancel - 1, deadline_after(kCancelTimeoutMs));
+    const int r = send_all(c, cancel, strlen(cancel), deadline_after(kCancelTimeoutMs));
     if (r != 0)
         c->broken = 1;
     return r;
 }
 
-ACCELD_EXPORT int acceld_calibrate(struct acceld_client* client,
-    const struct acceld_calibrate_options* options, acceld_progress_fn progress, void* user,
-    const char** calibration_json)
+int run_session(struct acceld_client* c, const char* request, size_t n, const char* end, const char* cancel,
+    acceld_progress_fn progress, void* user, char** text_out, size_t* len_out)
 {
-    if (!client)
-        return -EINVAL;
-    struct acceld_client* c = client;
-    char request[512];
-    const int n = calibrate_request(c, options, request, sizeof request);
-    if (n < 0)
-        return n;
     char* text;
     size_t len;
     // The first answer: a PROGRESS (the session started) or an ERROR (busy, permission, bad_request);
     // the loop below takes whichever object comes first.
-    int r = transact(c, request, (size_t)n, NULL, kAliveTimeoutMs, &text, &len);
+    int r = transact(c, request, n, NULL, kAliveTimeoutMs, &text, &len);
     if (r != 0)
         return r;
     int cancel_sent = 0;
@@ -149,19 +141,21 @@ ACCELD_EXPORT int acceld_calibrate(struct acceld_client* client,
             // A signal: the callback is asked again with the last PROGRESS, so that one that checks a
             // flag set by a signal handler can cancel at once.
             if (progress && have_progress && progress(&p, user) != 0
-                && (r = cancel_calibration(c, &cancel_sent)) != 0)
+                && (r = cancel_session(c, cancel, &cancel_sent)) != 0)
                 return r;
         } else if (r != 0) {
             if (r != -ECONNRESET)
                 c->broken = 1; // the session may still run on the daemon; this connection is out of step
             return r;
-        } else if (is_class(c, "CALIBRATION")) {
-            return keep_reply(c, text, len, calibration_json) < 0 ? -ENOMEM : 0;
+        } else if (is_class(c, end)) {
+            *text_out = text;
+            *len_out = len;
+            return 0;
         } else if (is_class(c, "ERROR")) {
             r = daemon_error(c);
             if (!(cancel_sent && r == ACCELD_E_UNAVAILABLE))
                 return r;
-            // The cancel came after the session's end: its CALIBRATION is on its way.
+            // The cancel came after the session's end: its result is on its way.
         } else if (is_class(c, "PROGRESS")) {
             acceld_line_string(c->line.state, c->progress_state, sizeof c->progress_state);
             if (strcmp(c->progress_state, "cancelled") == 0)
@@ -177,11 +171,11 @@ ACCELD_EXPORT int acceld_calibrate(struct acceld_client* client,
             p.fraction = (l->ok & ACCELD_KEY_FRACTION) ? l->fraction : 0;
             p.json = text;
             have_progress = 1;
-            if (progress && progress(&p, user) != 0 && (r = cancel_calibration(c, &cancel_sent)) != 0)
+            if (progress && progress(&p, user) != 0 && (r = cancel_session(c, cancel, &cancel_sent)) != 0)
                 return r;
             p.json = ""; // the line's text is gone once the next is read
-        } else if (is_class(c, "SAMPLE") && c->watching) {
-            queue_sample(c);
+        } else {
+            keep_streamed(c, text, len);
         }
         if (!cancel_sent)
             deadline = deadline_after(kCalibrationSilenceMs); // the daemon is still talking
@@ -191,4 +185,23 @@ ACCELD_EXPORT int acceld_calibrate(struct acceld_client* client,
             r = next_line(c, deadline, &text, &len);
         while (r == -EPROTO);
     }
+}
+
+ACCELD_EXPORT int acceld_calibrate(struct acceld_client* client,
+    const struct acceld_calibrate_options* options, acceld_progress_fn progress, void* user,
+    const char** calibration_json)
+{
+    if (!client)
+        return -EINVAL;
+    char request[512];
+    const int n = calibrate_request(client, options, request, sizeof request);
+    if (n < 0)
+        return n;
+    char* text;
+    size_t len;
+    const int r = run_session(client, request, (size_t)n, "CALIBRATION", "{\"cmd\":\"calibrate_cancel\"}\n",
+        progress, user, &text, &len);
+    if (r != 0)
+        return r;
+    return keep_reply(client, text, len, calibration_json) < 0 ? -ENOMEM : 0;
 }

@@ -392,20 +392,31 @@ static const struct key_entry kKeys[] = {
     { "proto_minor", ACCELD_KEY_PROTO_MINOR },
 };
 
-// The key's bit; 0 for a key the client does not read. `raw` is the key's text between its quotes.
-static uint32_t key_bit(const char* raw, size_t n)
+// The name a key's text between its quotes (`raw`) stands for: an escaped key still names the member it
+// decodes to (into name[cap]). 1 with *k and *n; 0 for a key no name this library reads can match (a
+// NUL in it, at which decoding would stop, or one longer than the buffer).
+static int key_name(const char* raw, size_t raw_n, char* name, size_t cap, const char** k, size_t* n)
+{
+    *k = raw;
+    *n = raw_n;
+    if (!memchr(raw, '\\', raw_n))
+        return 1;
+    if (memmem(raw, raw_n, "\\u0000", 6))
+        return 0;
+    const struct acceld_span s = { raw, raw_n };
+    *n = acceld_line_string(s, name, cap);
+    *k = name;
+    return *n < cap - 1;
+}
+
+// The key's bit; 0 for a key the client does not read.
+static uint32_t key_bit(const char* raw, size_t raw_n)
 {
     char name[16];
-    const char* k = raw;
-    if (memchr(raw, '\\', n)) { // an escaped key still names the member it decodes to
-        if (memmem(raw, n, "\\u0000", 6))
-            return 0; // a NUL in a key: not a name this library reads (decoding would stop there)
-        const struct acceld_span s = { raw, n };
-        n = acceld_line_string(s, name, sizeof name);
-        if (n >= sizeof name - 1)
-            return 0;
-        k = name;
-    }
+    const char* k;
+    size_t n;
+    if (!key_name(raw, raw_n, name, sizeof name, &k, &n))
+        return 0;
     for (size_t i = 0; i < sizeof kKeys / sizeof kKeys[0]; ++i)
         if (strlen(kKeys[i].name) == n && memcmp(kKeys[i].name, k, n) == 0)
             return kKeys[i].bit;
@@ -533,43 +544,73 @@ static void take_member(struct acceld_line* line, uint32_t bit, const char* v, s
     line->ok = ok ? line->ok | bit : line->ok & ~bit;
 }
 
+// An object's members, one at a time: members_begin() at its text, then members_next() until 0, after
+// which `p` is just past the closing brace.
+struct members {
+    const char* p;
+    const char* end;
+    int last; // the closing brace was reached
+};
+
+static int members_begin(struct members* m, const char* text, size_t len)
+{
+    m->end = text + len;
+    m->p = skip_ws(text, m->end);
+    if (m->p >= m->end || *m->p != '{')
+        return -EPROTO;
+    m->p = skip_ws(m->p + 1, m->end);
+    m->last = m->p < m->end && *m->p == '}';
+    if (m->last)
+        ++m->p;
+    return 0;
+}
+
+// 1 with the next member's key (its text between the quotes) and value (as written), 0 after the last,
+// -EPROTO for text that is not JSON.
+static int members_next(struct members* m, struct acceld_span* key, struct acceld_span* value)
+{
+    if (m->last)
+        return 0;
+    const char* end = m->end;
+    const char* p = m->p;
+    const char* key_end = p < end && *p == '"' ? scan_string(p, end) : NULL; // after its closing quote
+    if (!key_end)
+        return -EPROTO;
+    key->p = p + 1;
+    key->n = (size_t)(key_end - 1 - key->p);
+    p = skip_ws(key_end, end);
+    if (p >= end || *p != ':')
+        return -EPROTO;
+    value->p = skip_ws(p + 1, end);
+    if (!(p = scan_value(value->p, end)))
+        return -EPROTO;
+    value->n = (size_t)(p - value->p);
+    p = skip_ws(p, end);
+    if (p >= end)
+        return -EPROTO;
+    if (*p == '}')
+        m->last = 1;
+    else if (*p != ',')
+        return -EPROTO;
+    m->p = m->last ? p + 1 : skip_ws(p + 1, end);
+    return 1;
+}
+
 int acceld_line_parse(struct acceld_line* line, const char* text, size_t len, locale_t c_locale)
 {
     memset(line, 0, sizeof *line);
-    const char* end = text + len;
-    const char* p = skip_ws(text, end);
-    if (p >= end || *p != '{')
-        return -EPROTO;
-    p = skip_ws(p + 1, end);
-    if (p < end && *p == '}') {
-        p = skip_ws(p + 1, end);
-        return p == end ? 0 : -EPROTO;
-    }
-    for (;;) {
-        const char* key = p;
-        const char* key_end = p < end && *p == '"' ? scan_string(p, end) : NULL; // after its closing quote
-        if (!key_end)
-            return -EPROTO;
-        p = skip_ws(key_end, end);
-        if (p >= end || *p != ':')
-            return -EPROTO;
-        const char* value = skip_ws(p + 1, end);
-        if (!(p = scan_value(value, end)))
-            return -EPROTO;
-        const uint32_t bit = key_bit(key + 1, (size_t)(key_end - 1 - (key + 1)));
+    struct members m;
+    int r = members_begin(&m, text, len);
+    struct acceld_span key, value;
+    while (r == 0 && (r = members_next(&m, &key, &value)) == 1) {
+        const uint32_t bit = key_bit(key.p, key.n);
         if (bit)
-            take_member(line, bit, value, (size_t)(p - value), c_locale);
-        p = skip_ws(p, end);
-        if (p >= end)
-            return -EPROTO;
-        if (*p == '}')
-            break;
-        if (*p != ',')
-            return -EPROTO;
-        p = skip_ws(p + 1, end);
+            take_member(line, bit, value.p, value.n, c_locale);
+        r = 0;
     }
-    p = skip_ws(p + 1, end);
-    return p == end ? 0 : -EPROTO;
+    if (r < 0)
+        return r;
+    return skip_ws(m.p, m.end) == m.end ? 0 : -EPROTO;
 }
 
 static int span_is(struct acceld_span s, const char* word)
@@ -656,4 +697,84 @@ int acceld_line_error_code(struct acceld_span code)
         if (span_is(code, kCodes[i].name))
             return kCodes[i].value;
     return ACCELD_E_DAEMON;
+}
+
+// ----- members by name --------------------------------------------------------------------------
+
+// Whether a key's text between its quotes names `key`.
+static int key_is(const char* raw, size_t raw_n, const char* key)
+{
+    char name[64];
+    const char* k;
+    size_t n;
+    return key_name(raw, raw_n, name, sizeof name, &k, &n) && n == strlen(key) && memcmp(k, key, n) == 0;
+}
+
+int acceld_line_find(struct acceld_span object, const char* key, struct acceld_span* value)
+{
+    struct members m;
+    int r = members_begin(&m, object.p, object.n);
+    int found = 0;
+    struct acceld_span k, v;
+    while (r == 0 && (r = members_next(&m, &k, &v)) == 1) {
+        if (key_is(k.p, k.n, key)) {
+            *value = v;
+            found = 1;
+        }
+        r = 0;
+    }
+    return r < 0 ? r : found;
+}
+
+int acceld_value_double(struct acceld_span value, locale_t c_locale, double* out)
+{
+    return read_double(value.p, value.n, c_locale, out);
+}
+
+int acceld_value_count(struct acceld_span value, uint64_t* out)
+{
+    return read_u64(value.p, value.n, out);
+}
+
+int acceld_value_bool(struct acceld_span value, int* out)
+{
+    if (value.n == 4 && memcmp(value.p, "true", 4) == 0)
+        *out = 1;
+    else if (value.n == 5 && memcmp(value.p, "false", 5) == 0)
+        *out = 0;
+    else
+        return 0;
+    return 1;
+}
+
+int acceld_value_string(struct acceld_span value, struct acceld_span* out)
+{
+    if (value.n < 2 || value.p[0] != '"')
+        return 0;
+    out->p = value.p + 1;
+    out->n = value.n - 2;
+    return 1;
+}
+
+int acceld_value_vec3(struct acceld_span value, locale_t c_locale, double out[3])
+{
+    return value.n > 0 && value.p[0] == '[' && read_vec3(value.p, value.n, c_locale, out);
+}
+
+int acceld_value_matrix3(struct acceld_span value, locale_t c_locale, double out[3][3])
+{
+    const char* end = value.p + value.n;
+    if (value.n == 0 || value.p[0] != '[')
+        return 0;
+    const char* p = skip_ws(value.p + 1, end);
+    for (int i = 0; i < 3; ++i) {
+        const char* row_end = p < end && *p == '[' ? scan_value(p, end) : NULL;
+        if (!row_end || !read_vec3(p, (size_t)(row_end - p), c_locale, out[i]))
+            return 0;
+        p = skip_ws(row_end, end);
+        if (p >= end || *p != (i < 2 ? ',' : ']'))
+            return 0;
+        p = skip_ws(p + 1, end);
+    }
+    return p == end;
 }

@@ -89,6 +89,25 @@ size_t acceld_line_string(struct acceld_span value, char* buf, size_t cap);
 /* The daemon's ERROR code name ("busy") as an ACCELD_E_* value. */
 int acceld_line_error_code(struct acceld_span code);
 
+/*
+ * Members by name, for the objects read whole and seldom (LEVEL, STEADY, ALARM), so that the per-sample
+ * pass above stays as it is. `object` is the text of a JSON object: a line acceld_line_parse() accepted,
+ * or an object-valued member found in one. Returns 1 with *value the member's value as written (a
+ * string with its quotes), the last one when a key is repeated; 0 when there is none; -EPROTO when the
+ * text is not an object. An escaped key names the member it decodes to.
+ */
+int acceld_line_find(struct acceld_span object, const char* key, struct acceld_span* value);
+
+/* A found value of the type asked for: 1 with *out, 0 for a value of another type or out of range (a
+ * number must be finite; a count a non-negative integer; a string's span is without its quotes, to be
+ * decoded with acceld_line_string; a matrix three arrays of three numbers). */
+int acceld_value_double(struct acceld_span value, locale_t c_locale, double* out);
+int acceld_value_count(struct acceld_span value, uint64_t* out);
+int acceld_value_bool(struct acceld_span value, int* out);
+int acceld_value_string(struct acceld_span value, struct acceld_span* out);
+int acceld_value_vec3(struct acceld_span value, locale_t c_locale, double out[3]);
+int acceld_value_matrix3(struct acceld_span value, locale_t c_locale, double out[3][3]);
+
 #ifdef __cplusplus
 }
 #endif

@@ -15,8 +15,9 @@ target_compile_definitions(libacceld_line_parser_tests PRIVATE ACCELD_SOURCE_DIR
 gtest_discover_tests(libacceld_line_parser_tests DISCOVERY_TIMEOUT 30)
 
 # The library through its public API against the real daemon (label client: the native run only).
-# Each case starts its own daemon; they run side by side.
-add_executable(libacceld_tests libacceld_test.cpp)
+# Each case starts its own daemon; they run side by side. libacceld_level_test.cpp: the zero reference,
+# steady readings and alarms.
+add_executable(libacceld_tests libacceld_test.cpp libacceld_level_test.cpp)
 target_link_libraries(libacceld_tests PRIVATE libacceld hardening_harness GTest::gtest_main)
 gtest_discover_tests(libacceld_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS client)
 

@@ -20,83 +20,11 @@
 #include <unistd.h>
 
 #include "acceld/acceld.h"
-#include "tests/hardening/daemon_harness.h"
+#include "libacceld_fixture.h"
 
 namespace {
 
-using acceld::hardening::Daemon;
-using acceld::hardening::DaemonOptions;
-using acceld::hardening::TempDir;
-using json = nlohmann::json;
-
-struct Closer {
-    void operator()(acceld_client* c) const { acceld_close(c); }
-};
-using Handle = std::unique_ptr<acceld_client, Closer>;
-
-Handle open_client(const std::string& path, int* error = nullptr)
-{
-    int e = 0;
-    Handle h(acceld_open(path.c_str(), &e));
-    if (error)
-        *error = e;
-    return h;
-}
-
-// A daemon on the simulated sensor, started by the constructor; `ok` says whether it answers.
-struct Simulated {
-    explicit Simulated(const std::string& tag, std::string config = "")
-        : dir(tag)
-        , daemon(dir, options(std::move(config)))
-    {
-        ok = daemon.start(error);
-    }
-    static DaemonOptions options(std::string config)
-    {
-        DaemonOptions o;
-        o.config_toml = std::move(config);
-        o.log_level = "warning";
-        return o;
-    }
-    TempDir dir;
-    Daemon daemon;
-    std::string error;
-    bool ok = false;
-};
-
-double monotonic_s()
-{
-    timespec ts {};
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) / 1e9;
-}
-
-// The next sample, retried across ACCELD_E_UNAVAILABLE until the daemon has its first one.
-int read_when_ready(acceld_client* c, acceld_sample* s)
-{
-    int r = 0;
-    for (int i = 0; i < 100; ++i) {
-        if ((r = acceld_read(c, s, 2000)) != ACCELD_E_UNAVAILABLE)
-            return r;
-        ::usleep(20000);
-    }
-    return r;
-}
-
-// Collects n samples of the watch (fails the test on an error).
-std::vector<acceld_sample> collect(acceld_client* c, size_t n, int timeout_ms = 3000)
-{
-    std::vector<acceld_sample> out;
-    while (out.size() < n) {
-        acceld_sample s {};
-        const int r = acceld_next(c, &s, timeout_ms);
-        EXPECT_EQ(r, 0) << acceld_strerror(r) << " after " << out.size() << " samples";
-        if (r != 0)
-            break;
-        out.push_back(s);
-    }
-    return out;
-}
+using namespace acceld::client_test;
 
 TEST(LibAcceld, OpenReadsTheGreetingAndReadGivesTheLatestSample)
 {
@@ -488,6 +416,42 @@ TEST(LibAcceld, AHostileStreamIsRefusedLineByLineAndNeverOverrun)
     EXPECT_EQ(refused, 4); // the text, the long line, the malformed SAMPLE, the bytes
 }
 
+// The 0.2 objects from a daemon that is not well-behaved: each malformed one is -EPROTO, and the handle
+// goes on with the next line.
+TEST(LibAcceld, MalformedLevelSteadyAndAlarmObjectsAreProtocolErrors)
+{
+    TempDir dir("lib-hostile-level");
+    ScriptedServer server(dir,
+        {
+            kVersion + "{\"class\":\"WATCH\",\"enable\":true,\"alarms\":[\"pitch_max\"]}\n",
+            "{\"class\":\"LEVEL\",\"reference\":\"yes\"}\n",
+            "{\"class\":\"LEVEL\",\"reference\":true,\"method\":\"relative\",\"rotation\":[[1,0,0],[0,1,0]]}"
+            "\n",
+            "{\"class\":\"STEADY\",\"average_s\":1,\"pitch\":0}\n",
+            "{\"class\":\"ALARM\",\"limit\":\"pitch_max\",\"angle\":\"pitch\",\"threshold\":5,\"state\":"
+            "\"raised\","
+            "\"change\":true,\"seq\":7}\n", // the deciding sample's members come together
+            "{\"class\":\"ALARM\",\"limit\":\"pitch_max\",\"angle\":\"pitch\",\"threshold\":5,\"state\":"
+            "\"unknown\","
+            "\"change\":false}\n",
+        });
+    Handle c = open_client(server.path());
+    ASSERT_TRUE(c);
+    ASSERT_EQ(acceld_watch(c.get(), 0, ACCELD_WATCH_ALARMS), 0);
+    acceld_reference ref {};
+    EXPECT_EQ(acceld_level(c.get(), &ref, 5000), -EPROTO);
+    EXPECT_EQ(acceld_level(c.get(), &ref, 5000), -EPROTO);
+    acceld_steady st {};
+    EXPECT_EQ(acceld_read_steady(c.get(), 1, &st, 5000), -EPROTO);
+    acceld_event ev {};
+    EXPECT_EQ(acceld_next_event(c.get(), &ev, 5000), -EPROTO);
+    ASSERT_EQ(acceld_next_event(c.get(), &ev, 5000), 0);
+    EXPECT_EQ(ev.kind, ACCELD_EVENT_ALARM);
+    EXPECT_EQ(ev.alarm.state, ACCELD_ALARM_UNKNOWN);
+    EXPECT_EQ(ev.alarm.flags, 0u);
+    EXPECT_EQ(acceld_next_event(c.get(), &ev, 5000), -ECONNRESET);
+}
+
 TEST(LibAcceld, SomethingElseOnTheSocketIsAProtocolError)
 {
     TempDir dir("lib-notacceld");
@@ -512,21 +476,6 @@ TEST(LibAcceld, SomethingElseOnTheSocketIsAProtocolError)
 
 const char* kFastCalibration
     = "[calibration]\ncapture_s = 0.6\nstill_window_s = 0.3\n[simulation]\nmove_s = 0.3\n";
-
-struct ProgressLog {
-    std::vector<std::string> states;
-    std::vector<double> fractions;
-    int cancel_at_capture = 0; // cancel at the first "capturing" when set
-};
-
-int record_progress(const acceld_progress* p, void* user)
-{
-    auto* log = static_cast<ProgressLog*>(user);
-    log->states.emplace_back(p->state);
-    log->fractions.push_back(p->fraction);
-    EXPECT_EQ(json::parse(p->json).value("class", ""), "PROGRESS");
-    return log->cancel_at_capture && std::strcmp(p->state, "capturing") == 0;
-}
 
 TEST(LibAcceld, CalibrateReportsProgressAndTheResult)
 {

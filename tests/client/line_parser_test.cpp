@@ -355,3 +355,70 @@ TEST(LineParser, StringsDecodeAndCutOnACharacterBoundary)
 }
 
 } // namespace
+
+// Members by name, for LEVEL, STEADY and ALARM: nested objects, escaped and repeated keys, and values
+// of the wrong type refused by the typed readers.
+TEST(LineParser, FindsMembersByNameInLinesAndNestedObjects)
+{
+    const std::string text = R"({"class":"LEVEL","reference":true,"offset":{"pitch":2.001,"roll":-1.498},)"
+                             R"("rotation":[[1,0,0],[0,1,0],[0,0,1]],"m\u0065thod":"reversal","saved":1,)"
+                             R"("nested":{"reference":false},"reference":false,"g":[1,2])"
+                             "}";
+    acceld_line line {};
+    ASSERT_EQ(parse(text, line), 0);
+    const acceld_span obj = { text.data(), text.size() };
+    acceld_span v {};
+    int b = -1;
+    ASSERT_EQ(acceld_line_find(obj, "reference", &v), 1);
+    ASSERT_TRUE(acceld_value_bool(v, &b));
+    EXPECT_EQ(b, 0) << "the last of a repeated key, and never a nested object's";
+    ASSERT_EQ(acceld_line_find(obj, "method", &v), 1) << "an escaped key names what it decodes to";
+    acceld_span s {};
+    ASSERT_TRUE(acceld_value_string(v, &s));
+    EXPECT_EQ(decoded(s), "reversal");
+    EXPECT_EQ(acceld_line_find(obj, "pitch", &v), 0) << "only the object's own members";
+    ASSERT_EQ(acceld_line_find(obj, "offset", &v), 1);
+    acceld_span inner {};
+    ASSERT_EQ(acceld_line_find(v, "roll", &inner), 1);
+    double d = 0;
+    ASSERT_TRUE(acceld_value_double(inner, c_locale(), &d));
+    EXPECT_EQ(d, -1.498);
+    ASSERT_EQ(acceld_line_find(obj, "rotation", &v), 1);
+    double r[3][3] = {};
+    ASSERT_TRUE(acceld_value_matrix3(v, c_locale(), r));
+    EXPECT_EQ(r[0][0], 1.0);
+    EXPECT_EQ(r[2][2], 1.0);
+    EXPECT_EQ(r[1][2], 0.0);
+    // The wrong type for what is asked: refused, not coerced.
+    ASSERT_EQ(acceld_line_find(obj, "saved", &v), 1);
+    EXPECT_FALSE(acceld_value_bool(v, &b));
+    uint64_t n = 0;
+    EXPECT_TRUE(acceld_value_count(v, &n));
+    EXPECT_FALSE(acceld_value_string(v, &s));
+    ASSERT_EQ(acceld_line_find(obj, "g", &v), 1);
+    double g[3] = {};
+    EXPECT_FALSE(acceld_value_vec3(v, c_locale(), g)) << "two numbers are not a vector";
+    EXPECT_FALSE(acceld_value_matrix3(v, c_locale(), r));
+    ASSERT_EQ(acceld_line_find(obj, "class", &v), 1);
+    EXPECT_FALSE(acceld_value_double(v, c_locale(), &d));
+    // Not an object.
+    const std::string array = "[1,2]";
+    EXPECT_EQ(acceld_line_find({ array.data(), array.size() }, "x", &v), -EPROTO);
+    const std::string empty = "{}";
+    EXPECT_EQ(acceld_line_find({ empty.data(), empty.size() }, "x", &v), 0);
+}
+
+TEST(LineParser, AMatrixIsThreeRowsOfThreeFiniteNumbers)
+{
+    double r[3][3] = {};
+    for (const char* bad :
+        { "[[1,0,0],[0,1,0]]", "[[1,0,0],[0,1,0],[0,0,1],[0,0,0]]", "[[1,0,0],[0,1,0],[0,0]]",
+            "[[1,0,0],[0,1,0],[0,0,\"1\"]]", "[[1,0,0],[0,1,0],[0,0,1e999]]", "[1,2,3]", "{}" }) {
+        const std::string text = bad;
+        EXPECT_FALSE(acceld_value_matrix3({ text.data(), text.size() }, c_locale(), r)) << bad;
+    }
+    const std::string good = "[ [1, 2, 3] , [4,5,6],[7,8,9.5] ]";
+    ASSERT_TRUE(acceld_value_matrix3({ good.data(), good.size() }, c_locale(), r));
+    EXPECT_EQ(r[1][0], 4.0);
+    EXPECT_EQ(r[2][2], 9.5);
+}

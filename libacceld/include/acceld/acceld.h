@@ -32,6 +32,9 @@ extern "C" {
  *
  * Timeouts are in milliseconds: -1 waits for ever, 0 does not wait at all.
  *
+ * Versions. Functions and flags marked "since 0.2" are in symbol version ACCELD_0.2 (a program that
+ * uses them needs libacceld0 0.2.0); the structures of 0.1 keep their size and layout.
+ *
  * Threads. A handle is used by one thread at a time: the library takes no lock, so calls on the same
  * handle from two threads at once must be serialised by the caller (or each thread opens its own
  * handle; handles are independent). The library has no global state; acceld_strerror() may be called
@@ -150,12 +153,20 @@ int acceld_read(struct acceld_client* client, struct acceld_sample* sample, int 
 
 /* acceld_watch() flags */
 #define ACCELD_WATCH_RAW (1u << 0) /* uncalibrated g (mount x counts / LSB per g) */
+/* Since 0.2 (a 0.1 library refuses them with -EINVAL): the tilt alarms as well, read with
+ * acceld_next_event(); and with ALARMS, no samples at all (rate_hz and RAW are then not allowed). */
+#define ACCELD_WATCH_ALARMS (1u << 1)
+#define ACCELD_WATCH_NO_SAMPLES (1u << 2)
 
 /*
  * Starts a stream of samples (the "watch" request): one each time at least 1/rate_hz has passed since the
  * previous, or every sample with rate_hz = 0. The daemon checks the rate (0..3200 Hz:
  * ACCELD_E_BAD_REQUEST outside it); a NaN or infinite rate, or an unknown flag, is -EINVAL here. A new
  * watch replaces the previous one. Waits up to 5 s for the daemon's answer.
+ *
+ * With ACCELD_WATCH_ALARMS the stream carries the tilt alarms too: first each configured limit's
+ * state, then one ALARM at each raise and clear (docs/LEVEL.md), read with acceld_next_event().
+ * ACCELD_WATCH_ALARMS | ACCELD_WATCH_NO_SAMPLES watches the alarms alone (rate_hz must be 0).
  */
 int acceld_watch(struct acceld_client* client, double rate_hz, unsigned flags);
 
@@ -236,6 +247,153 @@ struct acceld_calibrate_options {
  */
 int acceld_calibrate(struct acceld_client* client, const struct acceld_calibrate_options* options,
     acceld_progress_fn progress, void* user, const char** calibration_json);
+
+/* ----- Since 0.2: the zero reference, steady readings and tilt alarms --------------------------- */
+
+/*
+ * The zero reference (docs/LEVEL.md): an orientation that reads pitch = roll = 0, made on the daemon by
+ * acceld_level_zero() and kept there across restarts. While one applies, samples carry
+ * ACCELD_SAMPLE_REFERENCE and their angles are relative to it.
+ */
+
+/* struct acceld_reference.flags */
+#define ACCELD_REFERENCE_APPLIES (1u << 0) /* a reference applies to the angles now ("reference") */
+#define ACCELD_REFERENCE_RECORDED (1u << 1) /* one is recorded: method, created, offset, rotation are set */
+#define ACCELD_REFERENCE_SURFACE (1u << 2) /* "reversal": surface_* and placements_apart are set */
+#define ACCELD_REFERENCE_SAVED (1u << 3) /* the end of a session: the new reference was saved */
+
+/*
+ * One LEVEL object. Fixed size, filled by the library (no allocation); the strings belong to the handle
+ * and stay valid until the next call on it ("" when the daemon did not send them). What a program needs
+ * to act on is here; the rest (the raw captures it was computed from) is in `json`.
+ */
+struct acceld_reference {
+    uint32_t flags; /* ACCELD_REFERENCE_* */
+    uint32_t reserved_flags;
+    const char* method; /* "relative", "level_surface" or "reversal" */
+    const char* created; /* when it was made, ISO-8601 UTC */
+    const char* made_under; /* the calibration in force then, in words */
+    const char* path; /* the daemon's level.json */
+    const char* report; /* what happened to it (loaded, saved, withdrawn...), in words */
+    const char* json; /* the whole LEVEL line */
+    /* The zero direction's tilt in the device frame, degrees, with standard errors. */
+    double offset_pitch, offset_roll, offset_pitch_se, offset_roll_se;
+    /* ACCELD_REFERENCE_SURFACE: the surface's tilt seen from the first placement, and the angle
+     * between the two placements' readings, degrees. */
+    double surface_pitch, surface_roll, surface_pitch_se, surface_roll_se;
+    double placements_apart;
+    double rotation[3][3]; /* R, rows: g_ref = R g_dev; the identity when none is recorded */
+    double reserved[8]; /* zero; room for what LEVEL adds */
+};
+
+/* The zero reference in force (the "level" request). */
+int acceld_level(struct acceld_client* client, struct acceld_reference* reference, int timeout_ms);
+
+/*
+ * Makes a new zero reference (the "level_zero" request; root and socket.admin_group only:
+ * ACCELD_E_PERMISSION). `method` is "relative" (NULL: the daemon's default, relative: the orientation
+ * now becomes zero), "level_surface" (the board's mounting offset, on a surface known to be level) or
+ * "reversal" (two placements half a turn apart on any flat surface); the daemon refuses others
+ * (ACCELD_E_BAD_REQUEST). The session runs as acceld_calibrate()'s does: `progress` (may be NULL) for
+ * each PROGRESS ("waiting", "capturing", "turn", "captured", "rejected", "done"), a non-zero return
+ * cancels it (-ECANCELED, the reference in force unchanged), no time limit while the daemon answers.
+ * The new reference goes to *reference (may be NULL; ACCELD_REFERENCE_SAVED set). ACCELD_E_BUSY when a
+ * calibration or level session runs; ACCELD_E_FAILED when no zero could be computed or saved.
+ */
+int acceld_level_zero(struct acceld_client* client, const char* method, acceld_progress_fn progress,
+    void* user, struct acceld_reference* reference);
+
+/* Withdraws the zero reference (the "level_clear" request; admins only): angles are the device frame's
+ * again. *reference (may be NULL) is the daemon's answer, without ACCELD_REFERENCE_APPLIES. */
+int acceld_level_clear(struct acceld_client* client, struct acceld_reference* reference, int timeout_ms);
+
+/* struct acceld_steady.flags */
+#define ACCELD_STEADY_STILL (1u << 0) /* the device stayed still over the window (else see message) */
+#define ACCELD_STEADY_CALIBRATED (1u << 1)
+#define ACCELD_STEADY_REFERENCE (1u << 2) /* the angles are relative to the zero reference */
+#define ACCELD_STEADY_FRAME_ANGLES (1u << 3) /* frame_* are set (with a reference) */
+
+/* One STEADY object: the mean of a window of samples and how well it is known. */
+struct acceld_steady {
+    double average_s; /* asked for */
+    double duration_s; /* the first to the last sample's time */
+    uint64_t samples; /* how many */
+    double effective_samples; /* the pitch series' count over its integrated autocorrelation time */
+    double mono, end_mono; /* the first and last sample's CLOCK_MONOTONIC time */
+    double g[3]; /* the window's mean vector, g (calibrated and relative to a reference as SAMPLE's) */
+    double pitch, roll, inclination; /* of the mean vector, degrees */
+    double pitch_se, roll_se, inclination_se; /* standard errors, degrees */
+    double frame_pitch, frame_roll, frame_inclination; /* the device frame's view (STEADY_FRAME_ANGLES) */
+    uint32_t flags; /* ACCELD_STEADY_* */
+    uint32_t reserved_flags;
+    const char* message; /* without ACCELD_STEADY_STILL: what moved, in words; else "" (the handle's) */
+    double reserved[8]; /* zero */
+};
+
+/*
+ * A steady reading (the "read" request with average_s): the mean of the next `seconds` of samples
+ * (0.1..3600: ACCELD_E_BAD_REQUEST outside it; NaN or infinity: -EINVAL), with standard errors that
+ * allow for the correlation between samples. timeout_ms counts from the request, so it must leave room
+ * for the averaging itself (-1: wait as long as it takes). ACCELD_E_UNAVAILABLE when the samples
+ * stopped meanwhile; on a watching handle, the stream's samples are kept for acceld_next() meanwhile
+ * (past 256 the oldest give way, as for any request: acceld_next()'s `dropped` tells).
+ */
+int acceld_read_steady(
+    struct acceld_client* client, double seconds, struct acceld_steady* steady, int timeout_ms);
+
+/* struct acceld_alarm.state */
+enum acceld_alarm_state {
+    ACCELD_ALARM_UNKNOWN = 0, /* no sample has been evidence yet (or a state this library does not know) */
+    ACCELD_ALARM_CLEAR = 1,
+    ACCELD_ALARM_RAISED = 2,
+};
+
+/* struct acceld_alarm.flags */
+#define ACCELD_ALARM_CHANGE (1u << 0) /* a raise or a clear as it happens; else a state stated */
+#define ACCELD_ALARM_DECIDED (1u << 1) /* seq, time, mono and value are the deciding sample's */
+
+/* One ALARM object: one tilt limit's state. */
+struct acceld_alarm {
+    char limit[24]; /* its key in [alarm]: "pitch_max", "pitch_min", "roll_max", "roll_min", "inclination_max"
+                     */
+    char angle[16]; /* the angle it watches: "pitch", "roll", "inclination" */
+    int32_t state; /* enum acceld_alarm_state */
+    uint32_t flags; /* ACCELD_ALARM_* */
+    double threshold; /* the limit, degrees */
+    uint64_t seq; /* the sample that decided the state (ACCELD_ALARM_DECIDED) */
+    double time, mono;
+    double value; /* the angle then, degrees */
+    uint64_t dropped; /* alarms this library gave up just before this one (its queue was full) */
+    double reserved[4]; /* zero */
+};
+
+/* struct acceld_event.kind */
+enum acceld_event_kind {
+    ACCELD_EVENT_SAMPLE = 1, /* .sample is set */
+    ACCELD_EVENT_ALARM = 2, /* .alarm is set */
+};
+
+/* What acceld_next_event() delivers: one message of the stream, its kind saying which member is set
+ * (the other is zero). Kinds a later library adds come only to watches that ask for them. */
+struct acceld_event {
+    int32_t kind; /* enum acceld_event_kind */
+    uint32_t reserved_flags;
+    struct acceld_sample sample;
+    struct acceld_alarm alarm;
+    double reserved[8];
+};
+
+/*
+ * The next message of the stream, sample or alarm, in the daemon's order (an ALARM comes before the
+ * SAMPLE that decided it), with acceld_next()'s return values and rules. acceld_next() stays the call
+ * for samples alone, and is unchanged: a handle that never asks for ACCELD_WATCH_ALARMS gets no ALARM,
+ * and acceld_next() passes over the ALARMs of one that did, so a program that asks for alarms reads
+ * with this function. Why a second call rather than a wider acceld_next(): struct acceld_sample is part
+ * of the 0.1 ABI, and a program built against it must not get anything else in it. ALARMs are answers
+ * the daemon never drops; those that arrive while a request waits are kept (a few dozen, far more than
+ * the limits), with the stream's samples, and delivered in order.
+ */
+int acceld_next_event(struct acceld_client* client, struct acceld_event* event, int timeout_ms);
 
 /* The message of the daemon's last ERROR answer on this handle ("" when none). */
 const char* acceld_error_message(const struct acceld_client* client);
