@@ -32,6 +32,19 @@ int acceld_calibrate(struct acceld_client *client,
 
 const char *acceld_strerror(int error);
 const char *acceld_error_message(const struct acceld_client *client);
+
+/* since 0.2 */
+int acceld_level(struct acceld_client *client, struct acceld_reference *reference,
+                 int timeout_ms);
+int acceld_level_zero(struct acceld_client *client, const char *method,
+                      acceld_progress_fn progress, void *user,
+                      struct acceld_reference *reference);
+int acceld_level_clear(struct acceld_client *client, struct acceld_reference *reference,
+                       int timeout_ms);
+int acceld_read_steady(struct acceld_client *client, double seconds,
+                       struct acceld_steady *steady, int timeout_ms);
+int acceld_next_event(struct acceld_client *client, struct acceld_event *event,
+                      int timeout_ms);
 ```
 
 Compile and link with *cc prog.c $(pkg-config --cflags --libs acceld)*.
@@ -45,7 +58,8 @@ greeting, frames and checks every line the daemon sends (a line that is not the 
 never trusted), turns the daemon's errors into return values, keeps the samples of a stream that
 arrive while a request waits for its answer, and reports the loss of the daemon. It is plain C with
 no dependency but the C library; the handle is opaque, nothing is allocated per sample, and only the
-*acceld_\** functions are exported (symbol version *ACCELD_0*, SONAME *libacceld.so.0*).
+*acceld_\** functions are exported (symbol versions *ACCELD_0* and, for the functions of release
+0.2, *ACCELD_0.2*; SONAME *libacceld.so.0*).
 
 *acceld_open*() connects to _path_, or with NULL to *$ACCELD_SOCKET* when it is set and not empty,
 else to _/run/acceld/acceld.sock_, and waits up to 10 s for the daemon's VERSION greeting (a
@@ -76,6 +90,47 @@ CALIBRATION object, goes to *\*calibration_json*. _options_ may be NULL; otherwi
 *sizeof(struct acceld_calibrate_options)* and fill what differs from the daemon's defaults:
 _method_, _poses_, _free_mode_ with _duration_s_, _dry_run_. Calibrating is for root and the members
 of the daemon's admin group.
+
+# THE ZERO REFERENCE, STEADY READINGS AND ALARMS (since 0.2)
+
+A zero reference is an orientation that reads pitch = roll = 0 (the daemon's *level*, see
+_/usr/share/doc/acceld/LEVEL.md_). *acceld_level*() fills a *struct acceld_reference* with the one in
+force: _flags_ (*ACCELD_REFERENCE_APPLIES*: the angles are relative to it now;
+*ACCELD_REFERENCE_RECORDED*: _method_, _created_, _made_under_, the _offset_\*_ angles with their
+standard errors and the _rotation_ matrix are set; *ACCELD_REFERENCE_SURFACE*: a reversal's
+_surface_\* and _placements_apart_; *ACCELD_REFERENCE_SAVED*: the end of a session), the daemon's
+_path_ and _report_ in words, and the whole LEVEL line as _json_. Its strings belong to the handle
+and stay valid until the next call on it.
+
+*acceld_level_zero*() makes a new one, by _method_ "relative" (NULL: the daemon's default, the
+orientation now becomes zero), "level_surface" or "reversal"; the session runs as a calibration's:
+_progress_ for each PROGRESS, a non-zero return cancels it (*-ECANCELED*, the reference in force
+unchanged), and the new reference goes to *\*reference* (may be NULL). *acceld_level_clear*()
+withdraws it. Both are for root and the members of the daemon's admin group.
+
+*acceld_read_steady*() is the mean of the next _seconds_ of samples (0.1 to 3600) as a *struct
+acceld_steady*: _pitch_, _roll_, _inclination_ and _g_ of the window's mean vector, their standard
+errors _pitch_se_, _roll_se_ and _inclination_se_ (allowing for the correlation between samples),
+_samples_ and _effective_samples_, _duration_s_, _mono_ and _end_mono_, and _flags_
+(*ACCELD_STEADY_STILL*, else _message_ says what moved; *ACCELD_STEADY_CALIBRATED*,
+*ACCELD_STEADY_REFERENCE*, *ACCELD_STEADY_FRAME_ANGLES* with _frame_pitch_, _frame_roll_ and
+_frame_inclination_). Its _timeout_ms_ counts from the request: leave room for the averaging.
+
+*acceld_watch*() with *ACCELD_WATCH_ALARMS* adds the tilt alarms (*[alarm]* in *acceld.toml*(5)) to
+the stream: first each configured limit's state, then one at each raise and clear; with
+*ACCELD_WATCH_NO_SAMPLES* as well (and a rate of 0), the alarms alone. *acceld_next_event*() reads
+such a stream: a *struct acceld_event* whose _kind_ is *ACCELD_EVENT_SAMPLE* (_sample_ is set) or
+*ACCELD_EVENT_ALARM* (_alarm_ is set), in the daemon's order, an ALARM before the SAMPLE that decided
+it. A *struct acceld_alarm* has the _limit_ ("pitch_max"...), the _angle_ it watches, its _threshold_,
+the _state_ (*ACCELD_ALARM_UNKNOWN*, *ACCELD_ALARM_CLEAR*, *ACCELD_ALARM_RAISED*), _flags_
+(*ACCELD_ALARM_CHANGE*: a raise or a clear as it happens, else a state stated;
+*ACCELD_ALARM_DECIDED*: _seq_, _time_, _mono_ and _value_ are those of the sample that decided it).
+*acceld_next*() is unchanged: a handle that never asks for alarms gets none, and it passes over the
+alarms of one that did, so a program that asks for them reads with *acceld_next_event*(). ALARMs
+that arrive while a request waits are kept, with the samples, and delivered in order.
+
+A program that uses these functions needs *libacceld0* 0.2.0 or later; a 0.1 library refuses the
+new watch flags with *-EINVAL*.
 
 # THE SAMPLE
 
@@ -111,7 +166,8 @@ daemon's ERROR codes:
 	The request was longer than the daemon accepts.
 
 *ACCELD_E_BUSY* (busy)
-	A calibration is already running, or too many clients watch natively.
+	A calibration or level session is already running, a steady read already waits on this
+	connection, or too many clients watch natively.
 
 *ACCELD_E_TOO_MANY_CLIENTS* (too_many_clients)
 	The daemon serves as many clients as it may, and refused the connection.
@@ -120,10 +176,10 @@ daemon's ERROR codes:
 	Only root and the members of the daemon's admin group may do this.
 
 *ACCELD_E_UNAVAILABLE* (unavailable)
-	No sample yet, no sensor, or nothing to cancel.
+	No sample yet, no sensor, nothing to cancel, or a steady read's samples stopped.
 
 *ACCELD_E_FAILED* (failed)
-	The fit refused the data, or saving it failed.
+	The fit refused the data, a zero could not be computed, or saving failed.
 
 *ACCELD_E_DAEMON*
 	An ERROR code this version of the library does not know.
@@ -133,7 +189,7 @@ include *-ENOENT* (no socket at the path), *-ECONNREFUSED* (no daemon behind it)
 the socket's group), *-ETIMEDOUT*, *-EAGAIN* (*acceld_next*() with no wait and no sample),
 *-EINTR* (a signal interrupted a wait), *-ECONNRESET* (the daemon closed the connection), *-EPROTO*
 (a line that is not the protocol; it is skipped), *-EPROTONOSUPPORT* (another major version of the
-protocol), *-ECANCELED* (the calibration was cancelled) and *-EINVAL*. *acceld_strerror*() names
+protocol), *-ECANCELED* (the calibration or level session was cancelled) and *-EINVAL*. *acceld_strerror*() names
 any code.
 
 # THE DAEMON GOING AWAY
@@ -155,7 +211,8 @@ _dropped_ says how many.
 A handle is used by one thread at a time: the library takes no lock, so calls on the same handle
 from two threads must be serialised by the program, or each thread opens its own handle. Handles are
 independent, the library has no global state, and *acceld_strerror*() may be called from any
-thread. The progress callback runs in the thread that called *acceld_calibrate*(). The library
+thread. The progress callback runs in the thread that called *acceld_calibrate*() or
+*acceld_level_zero*(). The library
 installs no signal handler and never raises SIGPIPE.
 
 # EXAMPLE
