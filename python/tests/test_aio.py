@@ -101,3 +101,34 @@ def test_cancelling_the_task_cancels_the_calibration(start_daemon):
                 await c.request({"cmd": "calibrate_cancel"})
 
     asyncio.run(main())
+
+
+def test_level_steady_and_alarms(start_daemon):
+    d = start_daemon("[level]\ncapture_s = 0.5\n[calibration]\nstill_window_s = 0.3\n"
+                     "[alarm]\npitch_max = 3.0\nhold_s = 0.2\n")
+
+    async def main() -> None:
+        async with acceld.AsyncClient(d.socket) as c:
+            await read_when_ready(c)
+            states: list[str] = []
+
+            async def note(p: acceld.Progress) -> None:
+                states.append(p.state)
+
+            ref = await c.level_zero(note)
+            assert ref.reference and ref.saved and ref.method == "relative" and states[-1] == "done"
+            assert (await c.level()).created == ref.created
+            st = await c.read_steady(0.5)
+            assert st.reference and st.still and abs(st.pitch) < 0.5 and st.frame_pitch is not None
+            assert not (await c.level_clear()).reference
+            with pytest.raises(acceld.BadRequest):
+                await c.level_zero(method="bogus")
+            async with await c.watch(0, alarms=True, timeout=5) as w:
+                kinds = []
+                async for m in w:
+                    kinds.append(type(m))
+                    if len(kinds) == 5:
+                        break
+                assert kinds[0] is acceld.Alarm and set(kinds[1:]) == {acceld.Sample}
+
+    asyncio.run(main())

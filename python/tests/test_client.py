@@ -252,3 +252,124 @@ def test_the_descriptor_is_the_sockets(daemon):
         assert c.fileno() >= 0
         os.fstat(c.fileno())
     assert c.fileno() == -1
+
+
+FAST_LEVEL = "[level]\ncapture_s = 0.5\n[calibration]\nstill_window_s = 0.3\n"
+# pitch_max above the simulated device's pitch (about -5 degrees uncalibrated); a drift of -0.3 g in x
+# takes it to about +12.
+ALARM_CONFIG = "[alarm]\npitch_max = 3.0\nhold_s = 0.2\n"
+
+
+def drift(path, offset_g: float) -> None:
+    """Moves the simulated device's x offset (as temperature would); 0 ends it."""
+    with acceld.Client(path) as admin:
+        fault = {"fault": "clear"} if offset_g == 0 else {"fault": "drift", "axis": "x", "offset_g": offset_g}
+        assert admin.request({"cmd": "simulate_fault", **fault})["class"] == "FAULT"
+
+
+def test_level_zero_then_level_shows_it_samples_carry_it_and_clear_withdraws_it(start_daemon):
+    d = start_daemon(FAST_LEVEL)
+    with acceld.Client(d.socket) as c:
+        before = read_when_ready(c)
+        assert not before.reference
+        none = c.level()
+        assert not none.reference and none.method is None and none.path.endswith("level.json") and none.report
+        seen: list[acceld.Progress] = []
+        ref = c.level_zero(progress=seen.append)
+        assert ref.reference and ref.saved and ref.method == "relative" and ref.created
+        assert "capturing" in [p.state for p in seen] and seen[-1].state == "done"
+        assert ref.offset is not None and ref.offset.pitch == pytest.approx(before.pitch, abs=0.5)
+        assert ref.rotation is not None
+        for i in range(3):  # a rotation: orthonormal rows
+            for j in range(3):
+                assert sum(a * b for a, b in zip(ref.rotation[i], ref.rotation[j])) == pytest.approx(float(i == j))
+        now = c.level()
+        assert now.reference and now.created == ref.created and now.offset == ref.offset
+        s = c.read()
+        assert s.reference and abs(s.pitch) < 0.5 and s.frame_pitch == pytest.approx(ref.offset.pitch, abs=0.5)
+        cleared = c.level_clear()
+        assert not cleared.reference and cleared.report
+        assert not c.read().reference
+
+
+def test_level_errors_and_a_cancelled_session(start_daemon):
+    d = start_daemon("[level]\ncapture_s = 5\n[calibration]\nstill_window_s = 0.3\n")
+    with acceld.Client(d.socket) as c:
+        read_when_ready(c)
+        with pytest.raises(acceld.BadRequest) as e:
+            c.level_zero(method="bogus")
+        assert "method" in e.value.message
+
+        def stop_at_capture(p: acceld.Progress) -> None:
+            if p.state == "capturing":
+                raise KeyboardInterrupt
+
+        with pytest.raises(KeyboardInterrupt):
+            c.level_zero(progress=stop_at_capture)
+        assert c.request({"cmd": "status"})["level"]["session"]["running"] is False  # cancelled on the daemon
+        assert not c.level().reference
+
+
+def test_a_steady_read_and_its_timeout(daemon):
+    with acceld.Client(daemon.socket) as c:
+        s = read_when_ready(c)
+        t0 = time.monotonic()
+        st = c.read_steady(0.5)
+        assert time.monotonic() - t0 >= 0.45
+        assert isinstance(st, acceld.Steady) and st.average_s == 0.5 and 15 <= st.samples <= 25
+        assert st.still and st.message == "" and not st.reference and not st.calibrated
+        assert st.pitch == pytest.approx(s.pitch, abs=0.5) and 0 < st.pitch_se < 0.1
+        assert st.end_mono - st.mono == pytest.approx(st.duration_s, abs=1e-3)
+        assert st.extra == {}
+        with pytest.raises(acceld.BadRequest) as e:
+            c.read_steady(0.01)
+        assert "average_s" in e.value.message
+        with pytest.raises(ValueError):
+            c.read_steady(float("nan"))
+        with pytest.raises(acceld.Timeout):
+            c.read_steady(3.0, timeout=0.2)
+        assert c.read_steady(0.2).samples > 0  # on a new connection
+
+
+def test_alarms_come_among_the_samples_in_the_daemons_order(start_daemon):
+    d = start_daemon(ALARM_CONFIG)
+    with acceld.Client(d.socket) as c:
+        assert read_when_ready(c).pitch < 2.0
+        with c.watch(0, alarms=True, timeout=5) as w:
+            first = next(w)
+            assert isinstance(first, acceld.Alarm) and first.limit == "pitch_max" and first.angle == "pitch"
+            assert not first.change and not first.raised and first.threshold == 3.0
+            drift(d.socket, -0.3)
+            # A request waits while the raise comes: it is kept, in order, for the stream.
+            c.read_steady(1.0)
+            before: list[acceld.Sample] = []
+            for m in w:
+                if isinstance(m, acceld.Alarm) and m.change:
+                    raised = m
+                    break
+                if isinstance(m, acceld.Sample):
+                    before.append(m)
+            assert raised.raised and raised.value is not None and raised.value > 3.0
+            assert all(s.seq < raised.seq for s in before)
+            after = next(w)
+            assert isinstance(after, acceld.Sample) and after.seq == raised.seq, "the deciding sample follows it"
+            drift(d.socket, 0)
+            cleared = next(m for m in w if isinstance(m, acceld.Alarm) and m.change)
+            assert cleared.state == "clear" and cleared.value is not None and cleared.value < 2.5
+
+
+def test_alarms_alone(start_daemon):
+    d = start_daemon(ALARM_CONFIG)
+    with acceld.Client(d.socket, timeout=5) as c:
+        read_when_ready(c)
+        with pytest.raises(ValueError):
+            c.watch(5, alarms=True, samples=False)
+        with c.watch(alarms=True, samples=False, timeout=5) as w:
+            assert isinstance(next(w), acceld.Alarm)
+            drift(d.socket, -0.3)
+            raised = next(m for m in w if m.change)
+            assert raised.raised
+        with c.watch(0, alarms=True, samples=False, timeout=0.3) as w:
+            assert isinstance(next(w), acceld.Alarm)  # the state on subscribing: raised, no change
+            with pytest.raises(acceld.Timeout):
+                next(w)  # nothing else: no samples

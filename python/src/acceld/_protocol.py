@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: MIT
 """The protocol without the I/O, shared by :class:`acceld.Client` and :class:`acceld.AsyncClient`:
 framing of the daemon's lines, the objects read from them (:class:`Sample`, :class:`Progress`,
-:class:`Version`), the requests, and the bookkeeping of a watch (samples that arrive while a request
-waits for its answer are kept for the stream; none is delivered twice)."""
+:class:`Version`, :class:`Reference`, :class:`Steady`, :class:`Alarm`), the requests, and the
+bookkeeping of a watch and of a session (what the stream sends while a request waits for its answer
+is kept for it, in order; no sample is delivered twice)."""
 
 from __future__ import annotations
 
@@ -61,36 +62,64 @@ def parse_line(line: bytes) -> dict[str, Any]:
 _NUMBER = (int, float)  # by exact type: a bool is an int to isinstance, not a number here
 
 
+def _cls(obj: Mapping[str, Any]) -> str:
+    cls = obj.get("class")
+    return cls if isinstance(cls, str) else "object"
+
+
 def _number(obj: Mapping[str, Any], key: str) -> float:
     v = obj.get(key)
     if type(v) not in _NUMBER or not math.isfinite(v):
-        raise ProtocolError(f"SAMPLE: {key!r} is not a finite number")
+        raise ProtocolError(f"{_cls(obj)}: {key!r} is not a finite number")
     return float(v)
+
+
+def _optional_number(obj: Mapping[str, Any], key: str) -> float | None:
+    return _number(obj, key) if key in obj else None
 
 
 def _count(obj: Mapping[str, Any], key: str) -> int:
     v = obj.get(key)
     if type(v) is not int or v < 0:
-        raise ProtocolError(f"SAMPLE: {key!r} is not a count")
+        raise ProtocolError(f"{_cls(obj)}: {key!r} is not a count")
     return v
 
 
 def _vector(obj: Mapping[str, Any], key: str) -> Vector:
     v = obj.get(key)
     if type(v) is not list or len(v) != 3:
-        raise ProtocolError(f"SAMPLE: {key!r} is not three numbers")
+        raise ProtocolError(f"{_cls(obj)}: {key!r} is not three numbers")
     x, y, z = v
     if (type(x) not in _NUMBER or type(y) not in _NUMBER or type(z) not in _NUMBER
             or not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z))):
-        raise ProtocolError(f"SAMPLE: {key!r} is not three finite numbers")
+        raise ProtocolError(f"{_cls(obj)}: {key!r} is not three finite numbers")
     return (float(x), float(y), float(z))
 
 
 def _flag(obj: Mapping[str, Any], key: str) -> bool:
     v = obj.get(key, False)
     if type(v) is not bool:
-        raise ProtocolError(f"SAMPLE: {key!r} is not true or false")
+        raise ProtocolError(f"{_cls(obj)}: {key!r} is not true or false")
     return v
+
+
+def _text(obj: Mapping[str, Any], key: str) -> str:
+    v = obj.get(key, "")
+    if not isinstance(v, str):
+        raise ProtocolError(f"{_cls(obj)}: {key!r} is not a string")
+    return v
+
+
+def _required(obj: Mapping[str, Any], cls: str, *keys: str) -> None:
+    if obj.get("class") != cls:
+        raise ProtocolError(f"not a {cls}")
+    for key in keys:
+        if key not in obj:
+            raise ProtocolError(f"{cls}: no {key!r}")
+
+
+def _extra(obj: Mapping[str, Any], known: frozenset[str]) -> Mapping[str, Any]:
+    return {} if obj.keys() <= known else {k: v for k, v in obj.items() if k not in known}
 
 
 _SAMPLE_MEMBERS = frozenset(
@@ -158,7 +187,7 @@ class Sample:
             frame_pitch=_number(obj, "frame_pitch") if "frame_pitch" in obj else None,
             frame_roll=_number(obj, "frame_roll") if "frame_roll" in obj else None,
             frame_inclination=_number(obj, "frame_inclination") if "frame_inclination" in obj else None,
-            extra={} if obj.keys() <= _SAMPLE_MEMBERS else {k: v for k, v in obj.items() if k not in _SAMPLE_MEMBERS},
+            extra=_extra(obj, _SAMPLE_MEMBERS),
         )
 
 
@@ -192,6 +221,185 @@ class Progress:
 
 
 @dataclass(frozen=True, slots=True)
+class Angles:
+    """A tilt with its standard errors, degrees (a zero reference's offset and surface)."""
+
+    pitch: float
+    roll: float
+    pitch_se: float
+    roll_se: float
+
+    @classmethod
+    def from_object(cls, obj: Any, what: str) -> Angles:
+        if not isinstance(obj, dict):
+            raise ProtocolError(f"LEVEL: {what!r} is not an object")
+        return cls(_number(obj, "pitch"), _number(obj, "roll"), _number(obj, "pitch_se"), _number(obj, "roll_se"))
+
+
+Matrix = tuple[Vector, Vector, Vector]
+
+
+@dataclass(frozen=True, slots=True)
+class Reference:
+    """One LEVEL object: the zero reference (docs/LEVEL.md). ``reference``: one applies to the angles now;
+    ``method``, ``created``, ``made_under``, ``offset`` and ``rotation`` (``g_ref = R g_dev``, rows) are
+    set when one is recorded, ``surface`` and ``placements_apart`` for a reversal; ``saved`` at the end
+    of a session. ``raw`` is the whole object (the captures it was computed from too)."""
+
+    reference: bool
+    path: str = ""
+    report: str = ""
+    method: str | None = None
+    created: str | None = None
+    made_under: str | None = None
+    offset: Angles | None = None
+    surface: Angles | None = None
+    placements_apart: float | None = None
+    rotation: Matrix | None = None
+    saved: bool = False
+    raw: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    @classmethod
+    def from_object(cls, obj: Mapping[str, Any]) -> Reference:
+        _required(obj, "LEVEL", "reference")
+        rotation = None
+        if "rotation" in obj:
+            rows = obj["rotation"]
+            if type(rows) is not list or len(rows) != 3:
+                raise ProtocolError("LEVEL: 'rotation' is not three rows")
+            r0, r1, r2 = (_vector({"class": "LEVEL", "row": row}, "row") for row in rows)
+            rotation = (r0, r1, r2)
+
+        def optional_text(key: str) -> str | None:
+            return _text(obj, key) if key in obj else None
+
+        return cls(
+            reference=_flag(obj, "reference"),
+            path=_text(obj, "path"),
+            report=_text(obj, "report"),
+            method=optional_text("method"),
+            created=optional_text("created"),
+            made_under=optional_text("made_under"),
+            offset=Angles.from_object(obj["offset"], "offset") if "offset" in obj else None,
+            surface=Angles.from_object(obj["surface"], "surface") if "surface" in obj else None,
+            placements_apart=_optional_number(obj, "placements_apart"),
+            rotation=rotation,
+            saved=_flag(obj, "saved"),
+            raw=dict(obj),
+        )
+
+
+_STEADY_MEMBERS = frozenset(
+    {"class", "average_s", "duration_s", "samples", "effective_samples", "mono", "end_mono", "pitch", "roll",
+     "inclination", "pitch_se", "roll_se", "inclination_se", "g", "calibrated", "reference", "still", "message",
+     "frame_pitch", "frame_roll", "frame_inclination"}
+)
+
+
+@dataclass(frozen=True, slots=True)
+class Steady:
+    """One STEADY object: the mean of a window of samples (``read_steady``), degrees and g, with the
+    standard errors of the angles (allowing for the correlation between samples). ``still`` false, with
+    ``message`` saying what moved, when the device moved or crept over the window."""
+
+    average_s: float
+    duration_s: float
+    samples: int
+    effective_samples: float
+    mono: float
+    end_mono: float
+    g: Vector
+    pitch: float
+    roll: float
+    inclination: float
+    pitch_se: float
+    roll_se: float
+    inclination_se: float
+    calibrated: bool
+    reference: bool
+    still: bool
+    message: str = ""
+    frame_pitch: float | None = None
+    frame_roll: float | None = None
+    frame_inclination: float | None = None
+    extra: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    @classmethod
+    def from_object(cls, obj: Mapping[str, Any]) -> Steady:
+        _required(obj, "STEADY", "calibrated", "reference", "still")
+        return cls(
+            average_s=_number(obj, "average_s"),
+            duration_s=_number(obj, "duration_s"),
+            samples=_count(obj, "samples"),
+            effective_samples=_number(obj, "effective_samples"),
+            mono=_number(obj, "mono"),
+            end_mono=_number(obj, "end_mono"),
+            g=_vector(obj, "g"),
+            pitch=_number(obj, "pitch"),
+            roll=_number(obj, "roll"),
+            inclination=_number(obj, "inclination"),
+            pitch_se=_number(obj, "pitch_se"),
+            roll_se=_number(obj, "roll_se"),
+            inclination_se=_number(obj, "inclination_se"),
+            calibrated=_flag(obj, "calibrated"),
+            reference=_flag(obj, "reference"),
+            still=_flag(obj, "still"),
+            message=_text(obj, "message"),
+            frame_pitch=_optional_number(obj, "frame_pitch"),
+            frame_roll=_optional_number(obj, "frame_roll"),
+            frame_inclination=_optional_number(obj, "frame_inclination"),
+            extra=_extra(obj, _STEADY_MEMBERS),
+        )
+
+
+_ALARM_MEMBERS = frozenset(
+    {"class", "limit", "angle", "threshold", "state", "change", "seq", "time", "mono", "value"}
+)
+
+
+@dataclass(frozen=True, slots=True)
+class Alarm:
+    """One ALARM object: a tilt limit's state (``clear``, ``raised``, or ``unknown`` before any sample
+    was evidence). ``change`` is true for a raise or a clear as it happens, false for a state stated (on
+    subscribing). ``seq``, ``time``, ``mono`` and ``value`` are those of the sample that decided it
+    (None while unknown)."""
+
+    limit: str
+    angle: str
+    threshold: float
+    state: str
+    change: bool
+    seq: int | None = None
+    time: float | None = None
+    mono: float | None = None
+    value: float | None = None
+    extra: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def raised(self) -> bool:
+        return self.state == "raised"
+
+    @classmethod
+    def from_object(cls, obj: Mapping[str, Any]) -> Alarm:
+        _required(obj, "ALARM", "limit", "angle", "state", "change")
+        decided = "seq" in obj
+        if decided and not {"time", "mono", "value"} <= obj.keys():
+            raise ProtocolError("ALARM: 'seq' without the deciding sample's 'time', 'mono' and 'value'")
+        return cls(
+            limit=_text(obj, "limit"),
+            angle=_text(obj, "angle"),
+            threshold=_number(obj, "threshold"),
+            state=_text(obj, "state"),
+            change=_flag(obj, "change"),
+            seq=_count(obj, "seq") if decided else None,
+            time=_number(obj, "time") if decided else None,
+            mono=_number(obj, "mono") if decided else None,
+            value=_number(obj, "value") if decided else None,
+            extra=_extra(obj, _ALARM_MEMBERS),
+        )
+
+
+@dataclass(frozen=True, slots=True)
 class Version:
     """The daemon's VERSION greeting."""
 
@@ -220,10 +428,43 @@ def request_line(cmd: str, **fields: Any) -> bytes:
     return json.dumps(obj, allow_nan=False, separators=(",", ":")).encode() + b"\n"
 
 
-def watch_line(rate_hz: float, raw: bool) -> bytes:
+@dataclass(frozen=True, slots=True)
+class WatchRequest:
+    """A watch as asked for: its request line (sent again after a reconnection) and what it streams."""
+
+    line: bytes
+    alarms: bool = False
+    samples: bool = True
+
+
+def watch_request(rate_hz: float, raw: bool, alarms: bool = False, samples: bool = True) -> WatchRequest:
     if isinstance(rate_hz, bool) or not isinstance(rate_hz, (int, float)) or not math.isfinite(rate_hz):
         raise ValueError("rate_hz must be a finite number")
-    return request_line("watch", rate_hz=rate_hz, raw=True if raw else None)
+    if not samples:
+        # Alarms alone: the daemon takes neither a rate nor raw samples with them.
+        if not alarms or raw or rate_hz != 0:
+            raise ValueError("samples=False needs alarms=True, and takes neither rate_hz nor raw")
+        return WatchRequest(request_line("watch", alarms=True, samples=False), alarms=True, samples=False)
+    line = request_line("watch", rate_hz=rate_hz, raw=True if raw else None, alarms=True if alarms else None)
+    return WatchRequest(line, alarms=alarms)
+
+
+def steady_line(seconds: float) -> bytes:
+    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not math.isfinite(seconds):
+        raise ValueError("seconds must be a finite number")
+    return request_line("read", average_s=seconds)
+
+
+@dataclass(frozen=True, slots=True)
+class SessionKind:
+    """A session of the daemon: the class of its answer, and the command that cancels it."""
+
+    end: str
+    cancel: str
+
+
+CALIBRATION_SESSION = SessionKind("CALIBRATION", "calibrate_cancel")
+LEVEL_SESSION = SessionKind("LEVEL", "level_cancel")
 
 
 def calibrate_line(method: str | None, poses: int | None, free: bool, duration: float | None,
@@ -237,8 +478,10 @@ class Session:
 
     def __init__(self) -> None:
         self.buffer = bytearray()
-        self.watch: bytes | None = None  # the watch request to resume after a reconnection
-        self._queue: collections.deque[Sample] = collections.deque()
+        self.watch: WatchRequest | None = None  # resumed after a reconnection
+        # What the watch sent while a request waited, in the order it came (an ALARM before the
+        # SAMPLE that decided it).
+        self._queue: collections.deque[Sample | Alarm] = collections.deque()
         self._lost = 0
         self._last_seq: int | None = None
 
@@ -265,79 +508,93 @@ class Session:
         del self.buffer[: end + 1]
         return parse_line(line)
 
-    def answer(self, obj: dict[str, Any], want: str | None) -> bool:
-        """Whether `obj` answers the request waiting for class `want` (None: any object but a sample
-        of the watch); an ERROR raises. Samples of the watch are queued for the stream."""
+    def _streamed(self, obj: dict[str, Any]) -> Sample | Alarm | None:
+        """The message of the watch in `obj`, or None when it is none (ProtocolError when malformed)."""
         cls = obj.get("class")
-        if cls == "SAMPLE" and self.watch is not None:
-            try:
-                self._queue_sample(Sample.from_object(obj))
-            except ProtocolError:
-                pass
+        if self.watch is None:
+            return None
+        if cls == "SAMPLE" and self.watch.samples:
+            return Sample.from_object(obj)
+        if cls == "ALARM" and self.watch.alarms:
+            return Alarm.from_object(obj)
+        return None
+
+    def answer(self, obj: dict[str, Any], want: str | None) -> bool:
+        """Whether `obj` answers the request waiting for class `want` (None: any object but a message
+        of the watch); an ERROR raises. Messages of the watch are queued for the stream."""
+        cls = obj.get("class")
+        streamed = False
+        try:
+            message = self._streamed(obj)
+            if message is not None:
+                self._keep(message)
+                streamed = True
+        except ProtocolError:
+            streamed = cls in ("SAMPLE", "ALARM")
         if cls == "ERROR":
             raise error_from(obj)
         if want is not None:
             return cls == want
-        return not (cls == "SAMPLE" and self.watch is not None)
+        return not streamed
 
-    def _queue_sample(self, s: Sample) -> None:
+    def _keep(self, m: Sample | Alarm) -> None:
         if len(self._queue) == QUEUE_CAPACITY:
-            self._queue.popleft()
+            # The oldest sample gives way; alarms are answers the daemon never drops, nor does this.
+            at = next((i for i, q in enumerate(self._queue) if isinstance(q, Sample)), 0)
+            del self._queue[at]
             self._lost += 1
-        self._queue.append(s)
+        self._queue.append(m)
 
-    def _deliver(self, s: Sample) -> Sample | None:
-        if self._last_seq is not None and s.seq <= self._last_seq:
+    def _deliver(self, m: Sample | Alarm) -> Sample | Alarm | None:
+        if isinstance(m, Alarm):
+            return m
+        if self._last_seq is not None and m.seq <= self._last_seq:
             return None  # delivered already (a read's answer is a sample of the stream too)
-        self._last_seq = s.seq
+        self._last_seq = m.seq
         if self._lost:
-            s = dataclasses.replace(s, dropped=s.dropped + self._lost)
+            m = dataclasses.replace(m, dropped=m.dropped + self._lost)
             self._lost = 0
-        return s
+        return m
 
-    def queued(self) -> Sample | None:
-        """A sample kept while a request waited, or None."""
+    def queued(self) -> Sample | Alarm | None:
+        """A message kept while a request waited, or None."""
         while self._queue:
-            s = self._deliver(self._queue.popleft())
-            if s is not None:
-                return s
+            m = self._deliver(self._queue.popleft())
+            if m is not None:
+                return m
         return None
 
-    def stream(self, obj: dict[str, Any]) -> Sample | None:
-        """The sample of the watch in `obj`, or None for an object the stream passes over; an ERROR
+    def stream(self, obj: dict[str, Any]) -> Sample | Alarm | None:
+        """The message of the watch in `obj`, or None for an object the stream passes over; an ERROR
         raises."""
-        cls = obj.get("class")
-        if cls == "SAMPLE":
-            return self._deliver(Sample.from_object(obj))
-        if cls == "ERROR":
+        if obj.get("class") == "ERROR":
             raise error_from(obj)
-        return None
+        m = self._streamed(obj)
+        return None if m is None else self._deliver(m)
 
-    def calibration_step(self, obj: dict[str, Any]) -> dict[str, Any] | Progress | None:
-        """One object of a calibration session: the CALIBRATION answer (the end), a Progress to report,
-        or None for an object the session passes over (a sample of a watch is queued). An ERROR raises
-        its DaemonError, a PROGRESS "cancelled" :class:`Cancelled`."""
+    def session_step(self, obj: dict[str, Any], end: str) -> dict[str, Any] | Progress | None:
+        """One object of a session (calibrate, level_zero): its answer of class `end` (the end), a
+        Progress to report, or None for an object the session passes over (a message of a watch is
+        queued). An ERROR raises its DaemonError, a PROGRESS "cancelled" :class:`Cancelled`."""
         cls = obj.get("class")
-        if cls == "CALIBRATION":
+        if cls == end:
             return obj
         if cls == "PROGRESS":
             p = Progress.from_object(obj)
             if p.state == "cancelled":
-                raise Cancelled(p.message or "calibration cancelled")
+                raise Cancelled(p.message or "session cancelled")
             return p
-        if cls in ("SAMPLE", "ERROR"):
-            self.answer(obj, "SAMPLE")  # queues a sample of the watch; raises for an ERROR
+        self.answer(obj, None)  # queues a message of the watch; raises for an ERROR
         return None
 
     @staticmethod
-    def ends_cancel(obj: dict[str, Any]) -> bool:
-        """Whether `obj` ends the wait after calibrate_cancel: the confirmation, or the session's end."""
+    def ends_cancel(obj: dict[str, Any], end: str) -> bool:
+        """Whether `obj` ends the wait after a cancel: the confirmation, or the session's end."""
         cls = obj.get("class")
-        return (cls == "PROGRESS" and obj.get("state") == "cancelled") or cls in ("CALIBRATION", "ERROR")
+        return (cls == "PROGRESS" and obj.get("state") == "cancelled") or cls in (end, "ERROR")
 
     def stop_watch(self) -> None:
         self.watch = None
         self._queue.clear()
         self._lost = 0
         self._last_seq = None
-

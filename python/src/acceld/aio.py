@@ -8,10 +8,10 @@ import asyncio
 import inspect
 import os
 from types import TracebackType
-from typing import Any, AsyncIterator, Awaitable, Callable, Mapping
+from typing import Any, AsyncIterator, Awaitable, Callable, Generic, Literal, Mapping, TypeVar, cast, overload
 
 from . import _protocol as proto
-from ._protocol import DEFAULT, Progress, Sample, Session, Version
+from ._protocol import DEFAULT, Alarm, Progress, Reference, Sample, Session, SessionKind, Steady, Version
 from .errors import AcceldError, Cancelled, ConnectionLost, DaemonError, ProtocolError, Timeout
 
 CALIBRATION_SILENCE_S = 5.0  # then `status` is asked, and the wait goes on while it is answered
@@ -20,6 +20,7 @@ CANCEL_TIMEOUT_S = 10.0
 RETRY_S = 0.1
 
 AsyncProgressCallback = Callable[[Progress], Awaitable[object] | object]
+_M = TypeVar("_M")  # what an AsyncWatch yields: Sample, Alarm, or either
 
 
 class AsyncClient:
@@ -91,7 +92,7 @@ class AsyncClient:
             try:
                 await self._connect(left)
                 if self._session.watch is not None:
-                    await self._transact(self._session.watch, "WATCH", 5.0)
+                    await self._transact(self._session.watch.line, "WATCH", 5.0)
                 return
             except (FileNotFoundError, ConnectionRefusedError, ConnectionLost):
                 if left is not None and left <= RETRY_S:
@@ -143,7 +144,7 @@ class AsyncClient:
         if self._reader is None or self._broken:
             await self._connect(10.0)
             if self._session.watch is not None:
-                await self._transact(self._session.watch, "WATCH", 5.0)
+                await self._transact(self._session.watch.line, "WATCH", 5.0)
 
     async def _send(self, line: bytes) -> None:
         for attempt in (0, 1):
@@ -197,15 +198,49 @@ class AsyncClient:
         t = self._timeout(timeout)
         return await self._transact(proto.request_line(cmd, **fields), None, t)
 
-    async def watch(self, rate_hz: float = 0.0, *, raw: bool = False, timeout: float | None = None,
-                    reconnect: bool = False, reconnect_timeout: float | None = 30.0) -> AsyncWatch:
-        """Starts a stream (see :meth:`acceld.Client.watch`); ``async for s in await c.watch(10)``,
-        or ``async with await c.watch(10) as w``."""
-        line = proto.watch_line(rate_hz, raw)
+    async def read_steady(self, seconds: float, timeout: float | None = DEFAULT) -> Steady:
+        """A steady reading (see :meth:`acceld.Client.read_steady`)."""
+        line = proto.steady_line(seconds)
+        t = self._timeout(timeout)
+        if timeout is DEFAULT and t is not None:
+            t += seconds
+        return Steady.from_object(await self._transact(line, "STEADY", t))
+
+    async def level(self, timeout: float | None = DEFAULT) -> Reference:
+        """The zero reference in force."""
+        t = self._timeout(timeout)
+        return Reference.from_object(await self._transact(proto.request_line("level"), "LEVEL", t))
+
+    async def level_clear(self, timeout: float | None = DEFAULT) -> Reference:
+        """Withdraws the zero reference (root and the admin group only)."""
+        t = self._timeout(timeout)
+        return Reference.from_object(await self._transact(proto.request_line("level_clear"), "LEVEL", t))
+
+    @overload
+    async def watch(self, rate_hz: float = 0.0, *, raw: bool = False, alarms: Literal[False] = False,
+                    timeout: float | None = None, reconnect: bool = False,
+                    reconnect_timeout: float | None = 30.0) -> AsyncWatch[Sample]: ...
+
+    @overload
+    async def watch(self, rate_hz: float = 0.0, *, raw: bool = False, alarms: Literal[True],
+                    samples: Literal[True] = True, timeout: float | None = None, reconnect: bool = False,
+                    reconnect_timeout: float | None = 30.0) -> AsyncWatch[Sample | Alarm]: ...
+
+    @overload
+    async def watch(self, rate_hz: float = 0.0, *, raw: bool = False, alarms: Literal[True],
+                    samples: Literal[False], timeout: float | None = None, reconnect: bool = False,
+                    reconnect_timeout: float | None = 30.0) -> AsyncWatch[Alarm]: ...
+
+    async def watch(self, rate_hz: float = 0.0, *, raw: bool = False, alarms: bool = False, samples: bool = True,
+                    timeout: float | None = None, reconnect: bool = False,
+                    reconnect_timeout: float | None = 30.0) -> AsyncWatch[Any]:
+        """Starts a stream (see :meth:`acceld.Client.watch`, alarms too); ``async for s in await
+        c.watch(10)``, or ``async with await c.watch(10) as w``."""
+        request = proto.watch_request(rate_hz, raw, alarms, samples)
         previous = self._session.watch
-        self._session.watch = line
+        self._session.watch = request
         try:
-            await self._transact(line, "WATCH", self.timeout or 5.0)
+            await self._transact(request.line, "WATCH", self.timeout or 5.0)
         except BaseException:
             self._session.watch = previous
             raise
@@ -216,21 +251,21 @@ class AsyncClient:
         if self._reader is not None:
             await self._transact(proto.request_line("unwatch"), "WATCH", self.timeout)
 
-    async def _next_sample(self, timeout: float | None) -> Sample:
+    async def _next_message(self, timeout: float | None) -> Sample | Alarm:
         if self._session.watch is None:
             raise RuntimeError("not watching")
         if self._broken:
             await self._ensure_connected()
-        s = self._session.queued()
-        if s is not None:
-            return s
+        m = self._session.queued()
+        if m is not None:
+            return m
         loop = asyncio.get_running_loop()
         deadline = None if timeout is None else loop.time() + timeout
         while True:
             left = None if deadline is None else max(0.0, deadline - loop.time())
-            s = self._session.stream(await self._object(left))
-            if s is not None:
-                return s
+            m = self._session.stream(await self._object(left))
+            if m is not None:
+                return m
 
     async def calibrate(self, progress: AsyncProgressCallback | None = None, *, method: str | None = None,
                         poses: int | None = None, free: bool = False, duration: float | None = None,
@@ -238,10 +273,20 @@ class AsyncClient:
         """A calibration session (see :meth:`acceld.Client.calibrate`); `progress` may be a plain
         function or a coroutine function. Cancelling the task cancels the session on the daemon."""
         line = proto.calibrate_line(method, poses, free, duration, dry_run)
+        return await self._run_session(line, proto.CALIBRATION_SESSION, progress)
+
+    async def level_zero(self, progress: AsyncProgressCallback | None = None, *,
+                         method: str | None = None) -> Reference:
+        """A new zero reference (see :meth:`acceld.Client.level_zero`)."""
+        line = proto.request_line("level_zero", method=method)
+        return Reference.from_object(await self._run_session(line, proto.LEVEL_SESSION, progress))
+
+    async def _run_session(self, line: bytes, kind: SessionKind,
+                           progress: AsyncProgressCallback | None) -> dict[str, Any]:
         obj = await self._transact(line, None, CANCEL_TIMEOUT_S)
         try:
             while True:
-                step = self._session.calibration_step(obj)
+                step = self._session.session_step(obj, kind.end)
                 if isinstance(step, Progress):
                     if progress is not None:
                         result = progress(step)
@@ -256,7 +301,7 @@ class AsyncClient:
             self._broken = True
             raise
         except BaseException:
-            await asyncio.shield(self._cancel())
+            await asyncio.shield(self._cancel(kind))
             raise
 
     async def _session_object(self) -> dict[str, Any]:
@@ -278,20 +323,20 @@ class AsyncClient:
                 continue
             return obj
 
-    async def _cancel(self) -> None:
+    async def _cancel(self, kind: SessionKind) -> None:
         try:
             assert self._writer is not None
-            self._writer.write(proto.request_line("calibrate_cancel"))
+            self._writer.write(proto.request_line(kind.cancel))
             await self._writer.drain()
-            while not self._session.ends_cancel(await self._object(CANCEL_TIMEOUT_S)):
+            while not self._session.ends_cancel(await self._object(CANCEL_TIMEOUT_S), kind.end):
                 pass
         except (OSError, AcceldError):
             self._broken = True
 
 
-class AsyncWatch(AsyncIterator[Sample]):
-    """The stream of :meth:`AsyncClient.watch`: an async iterator of :class:`Sample`, and an async
-    context manager that ends the watch."""
+class AsyncWatch(AsyncIterator[_M], Generic[_M]):
+    """The stream of :meth:`AsyncClient.watch`: an async iterator of :class:`Sample` (and
+    :class:`Alarm` when the watch asked for alarms), and an async context manager that ends the watch."""
 
     def __init__(self, client: AsyncClient, timeout: float | None, reconnect: bool,
                  reconnect_timeout: float | None) -> None:
@@ -301,15 +346,15 @@ class AsyncWatch(AsyncIterator[Sample]):
         self._reconnect_timeout = reconnect_timeout
         self._closed = False
 
-    def __aiter__(self) -> AsyncWatch:
+    def __aiter__(self) -> AsyncWatch[_M]:
         return self
 
-    async def __anext__(self) -> Sample:
+    async def __anext__(self) -> _M:
         if self._closed:
             raise StopAsyncIteration
         while True:
             try:
-                return await self._client._next_sample(self._timeout)
+                return cast(_M, await self._client._next_message(self._timeout))
             except ConnectionLost:
                 if not self._reconnect:
                     raise
@@ -324,7 +369,7 @@ class AsyncWatch(AsyncIterator[Sample]):
         except (OSError, AcceldError):
             self._client._session.stop_watch()
 
-    async def __aenter__(self) -> AsyncWatch:
+    async def __aenter__(self) -> AsyncWatch[_M]:
         return self
 
     async def __aexit__(self, et: type[BaseException] | None, e: BaseException | None,

@@ -8,11 +8,11 @@ import select
 import socket
 import time
 from types import TracebackType
-from typing import Any, Callable, Iterator, Mapping
+from typing import Any, Callable, Generic, Iterator, Literal, Mapping, TypeVar, cast, overload
 
 from . import _protocol as proto
 from .errors import AcceldError, Cancelled, ConnectionLost, DaemonError, ProtocolError, Timeout
-from ._protocol import DEFAULT, Progress, Sample, Session, Version
+from ._protocol import DEFAULT, Alarm, Progress, Reference, Sample, Session, SessionKind, Steady, Version
 
 # How long a calibration may go without a word from the daemon, and how long a cancel may take.
 CALIBRATION_SILENCE_S = 5.0  # then `status` is asked, and the wait goes on while it is answered
@@ -21,6 +21,7 @@ CANCEL_TIMEOUT_S = 10.0
 RETRY_S = 0.1
 
 ProgressCallback = Callable[[Progress], object]
+_M = TypeVar("_M")  # what a Watch yields: Sample, Alarm, or either
 
 
 def _deadline(timeout: float | None) -> float | None:
@@ -103,7 +104,7 @@ class Client:
             try:
                 self._connect(deadline)
                 if self._session.watch is not None:
-                    self._transact(self._session.watch, "WATCH", _left(deadline) or 5.0)
+                    self._transact(self._session.watch.line, "WATCH", _left(deadline) or 5.0)
                 return
             except (FileNotFoundError, ConnectionRefusedError, ConnectionLost):
                 left = _left(deadline)
@@ -157,7 +158,7 @@ class Client:
         if self._sock is None or self._broken:
             self._connect(_deadline(10.0))
             if self._session.watch is not None:
-                self._transact(self._session.watch, "WATCH", 5.0)
+                self._transact(self._session.watch.line, "WATCH", 5.0)
 
     def _send(self, line: bytes) -> None:
         for attempt in (0, 1):
@@ -215,18 +216,57 @@ class Client:
             raise ValueError("a request needs a 'cmd'")
         return self._transact(proto.request_line(cmd, **fields), None, self._timeout(timeout))
 
-    def watch(self, rate_hz: float = 0.0, *, raw: bool = False, timeout: float | None = None,
-              reconnect: bool = False, reconnect_timeout: float | None = 30.0) -> Watch:
+    def read_steady(self, seconds: float, timeout: float | None = DEFAULT) -> Steady:
+        """A steady reading: the mean of the next `seconds` of samples (0.1..3600), with the standard
+        errors of its angles. `timeout` counts from the request (by default `seconds` plus the client's
+        timeout). :class:`Unavailable` when the samples stopped meanwhile."""
+        line = proto.steady_line(seconds)
+        t = self._timeout(timeout)
+        if timeout is DEFAULT and t is not None:
+            t += seconds
+        return Steady.from_object(self._transact(line, "STEADY", t))
+
+    def level(self, timeout: float | None = DEFAULT) -> Reference:
+        """The zero reference in force (docs/LEVEL.md)."""
+        return Reference.from_object(self._transact(proto.request_line("level"), "LEVEL", self._timeout(timeout)))
+
+    def level_clear(self, timeout: float | None = DEFAULT) -> Reference:
+        """Withdraws the zero reference (root and the admin group only); the daemon's answer."""
+        obj = self._transact(proto.request_line("level_clear"), "LEVEL", self._timeout(timeout))
+        return Reference.from_object(obj)
+
+    @overload
+    def watch(self, rate_hz: float = 0.0, *, raw: bool = False, alarms: Literal[False] = False,
+              timeout: float | None = None, reconnect: bool = False,
+              reconnect_timeout: float | None = 30.0) -> Watch[Sample]: ...
+
+    @overload
+    def watch(self, rate_hz: float = 0.0, *, raw: bool = False, alarms: Literal[True], samples: Literal[True] = True,
+              timeout: float | None = None, reconnect: bool = False,
+              reconnect_timeout: float | None = 30.0) -> Watch[Sample | Alarm]: ...
+
+    @overload
+    def watch(self, rate_hz: float = 0.0, *, raw: bool = False, alarms: Literal[True], samples: Literal[False],
+              timeout: float | None = None, reconnect: bool = False,
+              reconnect_timeout: float | None = 30.0) -> Watch[Alarm]: ...
+
+    def watch(self, rate_hz: float = 0.0, *, raw: bool = False, alarms: bool = False, samples: bool = True,
+              timeout: float | None = None, reconnect: bool = False,
+              reconnect_timeout: float | None = 30.0) -> Watch[Any]:
         """Starts a stream of samples, at most `rate_hz` a second (0: every sample), and returns it as an
         iterator of :class:`Sample`. `timeout` bounds the wait for each sample (None: for ever). With
         `reconnect`, a daemon that goes away is waited for (up to `reconnect_timeout` seconds) and the
         stream resumes; without it :class:`ConnectionLost` ends the iteration. Closing the iterator (or
-        leaving its ``with`` block) ends the watch."""
-        line = proto.watch_line(rate_hz, raw)
+        leaving its ``with`` block) ends the watch.
+
+        With ``alarms=True`` the stream carries the tilt alarms too, as :class:`Alarm` objects among
+        the samples in the daemon's order (each limit's state first, then one at each raise and
+        clear); with ``samples=False`` as well, the alarms alone."""
+        request = proto.watch_request(rate_hz, raw, alarms, samples)
         previous = self._session.watch
-        self._session.watch = line
+        self._session.watch = request
         try:
-            self._transact(line, "WATCH", self.timeout or 5.0)
+            self._transact(request.line, "WATCH", self.timeout or 5.0)
         except BaseException:
             self._session.watch = previous
             raise
@@ -238,19 +278,19 @@ class Client:
         if self._sock is not None:
             self._transact(proto.request_line("unwatch"), "WATCH", self._timeout(DEFAULT))
 
-    def _next_sample(self, timeout: float | None) -> Sample:
+    def _next_message(self, timeout: float | None) -> Sample | Alarm:
         if self._session.watch is None:
             raise RuntimeError("not watching")
         if self._broken:
             self._ensure_connected()
-        s = self._session.queued()
-        if s is not None:
-            return s
+        m = self._session.queued()
+        if m is not None:
+            return m
         deadline = _deadline(timeout)
         while True:
-            s = self._session.stream(self._object(deadline))
-            if s is not None:
-                return s
+            m = self._session.stream(self._object(deadline))
+            if m is not None:
+                return m
 
     def calibrate(self, progress: ProgressCallback | None = None, *, method: str | None = None,
                   poses: int | None = None, free: bool = False, duration: float | None = None,
@@ -259,10 +299,20 @@ class Client:
         :class:`Progress`; returns the daemon's CALIBRATION object. An exception from the callback (or
         KeyboardInterrupt) cancels the session on the daemon before it propagates."""
         line = proto.calibrate_line(method, poses, free, duration, dry_run)
+        return self._run_session(line, proto.CALIBRATION_SESSION, progress)
+
+    def level_zero(self, progress: ProgressCallback | None = None, *, method: str | None = None) -> Reference:
+        """Makes a new zero reference (root and the admin group only): `method` "relative" (None: the
+        daemon's default, relative: the orientation now becomes zero), "level_surface" or "reversal".
+        The session runs as :meth:`calibrate`'s does; returns the new reference."""
+        line = proto.request_line("level_zero", method=method)
+        return Reference.from_object(self._run_session(line, proto.LEVEL_SESSION, progress))
+
+    def _run_session(self, line: bytes, kind: SessionKind, progress: ProgressCallback | None) -> dict[str, Any]:
         obj = self._transact(line, None, CANCEL_TIMEOUT_S)
         try:
             while True:
-                step = self._session.calibration_step(obj)
+                step = self._session.session_step(obj, kind.end)
                 if isinstance(step, Progress):
                     if progress is not None:
                         progress(step)
@@ -275,7 +325,7 @@ class Client:
             self._broken = True
             raise
         except BaseException:
-            self._cancel()
+            self._cancel(kind)
             raise
 
     def _session_object(self) -> dict[str, Any]:
@@ -299,20 +349,21 @@ class Client:
                 continue
             return obj
 
-    def _cancel(self) -> None:
+    def _cancel(self, kind: SessionKind) -> None:
         """Cancels the running session and waits (bounded) for the daemon to confirm it."""
         try:
             assert self._sock is not None
-            self._sock.sendall(proto.request_line("calibrate_cancel"))
+            self._sock.sendall(proto.request_line(kind.cancel))
             deadline = _deadline(CANCEL_TIMEOUT_S)
-            while not self._session.ends_cancel(self._object_skipping_garbage(deadline)):
+            while not self._session.ends_cancel(self._object_skipping_garbage(deadline), kind.end):
                 pass
         except (OSError, AcceldError):
             self._broken = True
 
 
-class Watch(Iterator[Sample]):
-    """The stream of a :meth:`Client.watch`: an iterator of :class:`Sample`, and a context manager."""
+class Watch(Iterator[_M], Generic[_M]):
+    """The stream of a :meth:`Client.watch`: an iterator of :class:`Sample` (and :class:`Alarm` when the
+    watch asked for alarms), and a context manager."""
 
     def __init__(self, client: Client, timeout: float | None, reconnect: bool,
                  reconnect_timeout: float | None) -> None:
@@ -322,15 +373,15 @@ class Watch(Iterator[Sample]):
         self._reconnect_timeout = reconnect_timeout
         self._closed = False
 
-    def __iter__(self) -> Watch:
+    def __iter__(self) -> Watch[_M]:
         return self
 
-    def __next__(self) -> Sample:
+    def __next__(self) -> _M:
         if self._closed:
             raise StopIteration
         while True:
             try:
-                return self._client._next_sample(self._timeout)
+                return cast(_M, self._client._next_message(self._timeout))
             except ConnectionLost:
                 if not self._reconnect:
                     raise
@@ -346,7 +397,7 @@ class Watch(Iterator[Sample]):
         except (OSError, AcceldError):
             self._client._session.stop_watch()
 
-    def __enter__(self) -> Watch:
+    def __enter__(self) -> Watch[_M]:
         return self
 
     def __exit__(self, et: type[BaseException] | None, e: BaseException | None, tb: TracebackType | None) -> None:
