@@ -214,34 +214,31 @@ int keep_reply(struct acceld_client* c, const char* text, size_t n, const char**
 
 // ----- the sample queue -------------------------------------------------------------------------
 
-// Keeps the SAMPLE just parsed for acceld_next(); the oldest gives way when the queue is full.
+// The slot for one more element of a ring of `cap` (head, len); the oldest gives way when it is full.
+static size_t ring_push(size_t* head, size_t* len, size_t cap, uint64_t* lost)
+{
+    if (*len == cap) {
+        *head = (*head + 1) % cap;
+        --*len;
+        ++*lost;
+    }
+    return (*head + (*len)++) % cap;
+}
+
+// Keeps the SAMPLE just parsed for acceld_next().
 static void queue_sample(struct acceld_client* c)
 {
     struct acceld_sample s;
-    if (acceld_line_sample(&c->line, &s) != 0)
-        return;
-    if (c->queue_len == kQueueCapacity) {
-        c->queue_head = (c->queue_head + 1) % kQueueCapacity;
-        --c->queue_len;
-        ++c->queue_lost;
-    }
-    c->queue[(c->queue_head + c->queue_len) % kQueueCapacity] = s;
-    ++c->queue_len;
+    if (acceld_line_sample(&c->line, &s) == 0)
+        c->queue[ring_push(&c->queue_head, &c->queue_len, kQueueCapacity, &c->queue_lost)] = s;
 }
 
-// An ALARM of the watch, kept likewise; alarms are never given up for samples.
+// An ALARM of the watch, kept likewise in a ring of its own, so that alarms never give way to samples.
 static void queue_alarm(struct acceld_client* c, const char* text, size_t n)
 {
     struct acceld_alarm a;
-    if (alarm_from_line(c, text, n, &a) != 0)
-        return;
-    if (c->alarm_len == kAlarmQueueCapacity) {
-        c->alarm_head = (c->alarm_head + 1) % kAlarmQueueCapacity;
-        --c->alarm_len;
-        ++c->alarms_lost;
-    }
-    c->alarms[(c->alarm_head + c->alarm_len) % kAlarmQueueCapacity] = a;
-    ++c->alarm_len;
+    if (alarm_from_line(c, text, n, &a) == 0)
+        c->alarms[ring_push(&c->alarm_head, &c->alarm_len, kAlarmQueueCapacity, &c->alarms_lost)] = a;
 }
 
 static int watching_samples(const struct acceld_client* c)

@@ -272,21 +272,37 @@ static int read_i64(const char* p, size_t n, int64_t* out)
     return 1;
 }
 
-// [a, b, c]: exactly three finite numbers (the span is a valid JSON array already).
-static int read_vec3(const char* p, size_t n, locale_t loc, double out[3])
+// An array of exactly `count` elements, each of which `element` reads (element i of the array at p[0, n),
+// which starts with its bracket).
+typedef int (*element_fn)(const char* p, size_t n, locale_t loc, void* out, int i);
+
+static int read_array(const char* p, size_t n, locale_t loc, int count, element_fn element, void* out)
 {
     const char* end = p + n;
+    if (n == 0 || *p != '[')
+        return 0;
     p = skip_ws(p + 1, end);
-    for (int i = 0; i < 3; ++i) {
-        const char* stop = scan_number(p, end);
-        if (!stop || !read_double(p, (size_t)(stop - p), loc, &out[i]))
+    for (int i = 0; i < count; ++i) {
+        const char* stop = scan_value(p, end);
+        if (!stop || !element(p, (size_t)(stop - p), loc, out, i))
             return 0;
         p = skip_ws(stop, end);
-        if (p >= end || *p != (i < 2 ? ',' : ']'))
+        if (p >= end || *p != (i < count - 1 ? ',' : ']'))
             return 0;
         p = skip_ws(p + 1, end);
     }
     return p == end;
+}
+
+static int number_element(const char* p, size_t n, locale_t loc, void* out, int i)
+{
+    return read_double(p, n, loc, &((double*)out)[i]);
+}
+
+// [a, b, c]: exactly three finite numbers.
+static int read_vec3(const char* p, size_t n, locale_t loc, double out[3])
+{
+    return read_array(p, n, loc, 3, number_element, out);
 }
 
 size_t acceld_line_string(struct acceld_span value, char* buf, size_t cap)
@@ -758,23 +774,15 @@ int acceld_value_string(struct acceld_span value, struct acceld_span* out)
 
 int acceld_value_vec3(struct acceld_span value, locale_t c_locale, double out[3])
 {
-    return value.n > 0 && value.p[0] == '[' && read_vec3(value.p, value.n, c_locale, out);
+    return read_vec3(value.p, value.n, c_locale, out);
+}
+
+static int row_element(const char* p, size_t n, locale_t loc, void* out, int i)
+{
+    return read_vec3(p, n, loc, ((double(*)[3])out)[i]);
 }
 
 int acceld_value_matrix3(struct acceld_span value, locale_t c_locale, double out[3][3])
 {
-    const char* end = value.p + value.n;
-    if (value.n == 0 || value.p[0] != '[')
-        return 0;
-    const char* p = skip_ws(value.p + 1, end);
-    for (int i = 0; i < 3; ++i) {
-        const char* row_end = p < end && *p == '[' ? scan_value(p, end) : NULL;
-        if (!row_end || !read_vec3(p, (size_t)(row_end - p), c_locale, out[i]))
-            return 0;
-        p = skip_ws(row_end, end);
-        if (p >= end || *p != (i < 2 ? ',' : ']'))
-            return 0;
-        p = skip_ws(p + 1, end);
-    }
-    return p == end;
+    return read_array(value.p, value.n, c_locale, 3, row_element, out);
 }
