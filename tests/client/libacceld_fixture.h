@@ -93,6 +93,32 @@ inline std::vector<acceld_sample> collect(acceld_client* c, size_t n, int timeou
     return out;
 }
 
+// A daemon on the simulated sensor and a handle on it, once the daemon has its first sample (`first`);
+// `ok` says whether all went well, `error` what did not.
+struct Connected {
+    explicit Connected(const std::string& tag, std::string config = "")
+        : sim(tag, std::move(config))
+    {
+        if (!sim.ok) {
+            error = sim.error;
+            return;
+        }
+        int e = 0;
+        c = open_client(sim.daemon.socket_path(), &e);
+        const int r = c ? read_when_ready(c.get(), &first) : e;
+        ok = r == 0;
+        if (!ok)
+            error = acceld_strerror(r);
+    }
+    acceld_client* get() const { return c.get(); }
+    std::string socket() const { return sim.daemon.socket_path(); }
+    Simulated sim;
+    Handle c;
+    acceld_sample first {};
+    std::string error;
+    bool ok = false;
+};
+
 // The PROGRESS of a session (calibrate, level_zero), through the callback.
 struct ProgressLog {
     std::vector<std::string> states;

@@ -23,12 +23,9 @@ const char* kFastLevel = "[level]\ncapture_s = 0.5\n[calibration]\nstill_window_
 
 TEST(LibAcceldLevel, ZeroThenLevelShowsItSamplesCarryItAndClearWithdrawsIt)
 {
-    Simulated sim("lib-level", kFastLevel);
-    ASSERT_TRUE(sim.ok) << sim.error;
-    Handle c = open_client(sim.daemon.socket_path());
-    ASSERT_TRUE(c);
-    acceld_sample before {};
-    ASSERT_EQ(read_when_ready(c.get(), &before), 0);
+    Connected c("lib-level", kFastLevel);
+    ASSERT_TRUE(c.ok) << c.error;
+    acceld_sample before = c.first;
     EXPECT_FALSE(before.flags & ACCELD_SAMPLE_REFERENCE);
 
     acceld_reference ref {};
@@ -93,12 +90,8 @@ TEST(LibAcceldLevel, ZeroThenLevelShowsItSamplesCarryItAndClearWithdrawsIt)
 // reference in force stays. Samples of a watch that arrive meanwhile are kept for the stream.
 TEST(LibAcceldLevel, ACallbackCancelsTheSessionAndAWatchGoesOnThroughIt)
 {
-    Simulated sim("lib-level-cancel", "[level]\ncapture_s = 5\n[calibration]\nstill_window_s = 0.3\n");
-    ASSERT_TRUE(sim.ok) << sim.error;
-    Handle c = open_client(sim.daemon.socket_path());
-    ASSERT_TRUE(c);
-    acceld_sample s {};
-    ASSERT_EQ(read_when_ready(c.get(), &s), 0);
+    Connected c("lib-level-cancel", "[level]\ncapture_s = 5\n[calibration]\nstill_window_s = 0.3\n");
+    ASSERT_TRUE(c.ok) << c.error;
     ASSERT_EQ(acceld_watch(c.get(), 0, 0), 0);
     ASSERT_EQ(collect(c.get(), 3).size(), 3u);
     ProgressLog log;
@@ -117,12 +110,8 @@ TEST(LibAcceldLevel, ACallbackCancelsTheSessionAndAWatchGoesOnThroughIt)
 
 TEST(LibAcceldLevel, DaemonErrorsAndTimeoutsAreReturnedAndTheHandleGoesOn)
 {
-    Simulated sim("lib-level-errors", kFastLevel);
-    ASSERT_TRUE(sim.ok) << sim.error;
-    Handle c = open_client(sim.daemon.socket_path());
-    ASSERT_TRUE(c);
-    acceld_sample s {};
-    ASSERT_EQ(read_when_ready(c.get(), &s), 0);
+    Connected c("lib-level-errors", kFastLevel);
+    ASSERT_TRUE(c.ok) << c.error;
 
     acceld_reference ref {};
     EXPECT_EQ(acceld_level_zero(c.get(), "bogus", nullptr, nullptr, &ref), ACCELD_E_BAD_REQUEST);
@@ -148,12 +137,9 @@ TEST(LibAcceldLevel, DaemonErrorsAndTimeoutsAreReturnedAndTheHandleGoesOn)
 
 TEST(LibAcceldLevel, ASteadyReadIsTheWindowsMeanWithItsUncertainty)
 {
-    Simulated sim("lib-steady");
-    ASSERT_TRUE(sim.ok) << sim.error;
-    Handle c = open_client(sim.daemon.socket_path());
-    ASSERT_TRUE(c);
-    acceld_sample s {};
-    ASSERT_EQ(read_when_ready(c.get(), &s), 0);
+    Connected c("lib-steady");
+    ASSERT_TRUE(c.ok) << c.error;
+    acceld_sample s = c.first;
     acceld_steady st {};
     const double t0 = monotonic_s();
     ASSERT_EQ(acceld_read_steady(c.get(), 0.5, &st, 5000), 0) << acceld_error_message(c.get());
@@ -220,12 +206,9 @@ int next_alarm(
 
 TEST(LibAcceldLevel, AlarmsComeInTheStreamInTheDaemonsOrder)
 {
-    Simulated sim("lib-alarms", kAlarmConfig);
-    ASSERT_TRUE(sim.ok) << sim.error;
-    Handle c = open_client(sim.daemon.socket_path());
-    ASSERT_TRUE(c);
-    acceld_sample s {};
-    ASSERT_EQ(read_when_ready(c.get(), &s), 0);
+    Connected c("lib-alarms", kAlarmConfig);
+    ASSERT_TRUE(c.ok) << c.error;
+    acceld_sample s = c.first;
     ASSERT_LT(s.pitch, 2.0) << "the configuration assumes the device below the limit";
     ASSERT_EQ(acceld_watch(c.get(), 0, ACCELD_WATCH_ALARMS), 0) << acceld_error_message(c.get());
 
@@ -241,7 +224,7 @@ TEST(LibAcceldLevel, AlarmsComeInTheStreamInTheDaemonsOrder)
     // Tilted beyond the limit: raised after the hold, before the sample that decided it. A request
     // waits meanwhile (a steady read longer than the hold), so the raise comes while the library
     // queues the stream: it still comes out in order.
-    drift(sim.daemon.socket_path(), -0.3);
+    drift(c.socket(), -0.3);
     acceld_steady st {};
     ASSERT_EQ(acceld_read_steady(c.get(), 1.0, &st, 5000), 0) << acceld_error_message(c.get());
     std::vector<acceld_sample> before;
@@ -263,7 +246,7 @@ TEST(LibAcceldLevel, AlarmsComeInTheStreamInTheDaemonsOrder)
     EXPECT_EQ(ev.alarm.limit[0], '\0') << "an event's other member is zero";
 
     // Back: cleared. acceld_next() on the same handle passes alarms over, and gives samples alone.
-    drift(sim.daemon.socket_path(), 0);
+    drift(c.socket(), 0);
     std::vector<acceld_sample> more = collect(c.get(), 20);
     EXPECT_EQ(more.size(), 20u);
     do
