@@ -115,6 +115,32 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
     if (!object)
         return 0;
 
+    // Members by name (how LEVEL, STEADY and ALARM are read): each key nlohmann reads is found, whatever
+    // its escapes, and the typed readers take any value without reading past it.
+    const acceld_span whole = { text.data(), text.size() };
+    for (const auto& [key, value] : j.items()) { // nlohmann keeps one of a repeated key: found either way
+        if (key.find('\0') != std::string::npos || key.size() >= 63)
+            continue; // longer than any name the library looks up
+        acceld_span v {};
+        FUZZ_CHECK(acceld_line_find(whole, key.c_str(), &v) == 1, text);
+        FUZZ_CHECK(v.p >= text.data() && v.p + v.n <= text.data() + text.size(), text);
+        double d = 0, vec[3] = {}, m[3][3] = {};
+        uint64_t n = 0;
+        int b = 0;
+        acceld_span s {};
+        if (acceld_value_double(v, c_locale(), &d))
+            FUZZ_CHECK(std::isfinite(d), text);
+        acceld_value_count(v, &n);
+        acceld_value_bool(v, &b);
+        acceld_value_string(v, &s);
+        acceld_value_vec3(v, c_locale(), vec);
+        acceld_value_matrix3(v, c_locale(), m);
+        if (value.is_object()) {
+            acceld_span inner {};
+            FUZZ_CHECK(acceld_line_find(v, "x", &inner) >= 0, text);
+        }
+    }
+
     if (j.contains("class") && j["class"].is_string()) {
         const std::string& cls = j["class"].get_ref<const std::string&>();
         if (cls.size() < sizeof line.cls - 1 && cls.find('\0') == std::string::npos)

@@ -417,8 +417,17 @@ static int key_name(const char* raw, size_t raw_n, char* name, size_t cap, const
     *n = raw_n;
     if (!memchr(raw, '\\', raw_n))
         return 1;
-    if (memmem(raw, raw_n, "\\u0000", 6))
-        return 0;
+    // From escape to escape (an escaped backslash is no escape's start): a \u0000 is a NUL, at which
+    // decoding would stop, so no name this library looks up.
+    const char* end = raw + raw_n;
+    for (const char* p = raw; (p = memchr(p, '\\', (size_t)(end - p))) != NULL;) {
+        const size_t step = end - p >= 2 && p[1] == 'u' ? 6 : 2;
+        if ((size_t)(end - p) < step)
+            break;
+        if (step == 6 && hex4(p + 2) == 0)
+            return 0;
+        p += step;
+    }
     const struct acceld_span s = { raw, raw_n };
     *n = acceld_line_string(s, name, cap);
     *k = name;

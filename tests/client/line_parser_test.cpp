@@ -401,6 +401,12 @@ TEST(LineParser, FindsMembersByNameInLinesAndNestedObjects)
     EXPECT_FALSE(acceld_value_matrix3(v, c_locale(), r));
     ASSERT_EQ(acceld_line_find(obj, "class", &v), 1);
     EXPECT_FALSE(acceld_value_double(v, c_locale(), &d));
+    // A \u0000 in a key names nothing the library looks up; an escaped backslash before "u0000" is no NUL.
+    const std::string nul = R"({"x\u0000":1,"a\\u0000b":2})";
+    ASSERT_EQ(parse(nul, line), 0);
+    EXPECT_EQ(acceld_line_find({ nul.data(), nul.size() }, "x", &v), 0);
+    ASSERT_EQ(acceld_line_find({ nul.data(), nul.size() }, "a\\u0000b", &v), 1);
+    EXPECT_EQ(std::string(v.p, v.n), "2");
     // Not an object.
     const std::string array = "[1,2]";
     EXPECT_EQ(acceld_line_find({ array.data(), array.size() }, "x", &v), -EPROTO);
