@@ -176,8 +176,9 @@ int acceld_unwatch(struct acceld_client* client);
 /*
  * The next sample of the stream, waiting up to timeout_ms: 0 with *sample filled; -EAGAIN when
  * timeout_ms is 0 and none is there yet; -ETIMEDOUT when none came in time; -EINVAL when the handle is
- * not watching; -EPROTO for a line that is not a well-formed SAMPLE (it is skipped: the next call goes on
- * with the next line); -ECONNRESET when the daemon closed the connection (it stopped or restarted).
+ * not watching samples (no watch, or ACCELD_WATCH_NO_SAMPLES); -EPROTO for a line that is not a
+ * well-formed SAMPLE (it is skipped: the next call goes on with the next line); -ECONNRESET when the
+ * daemon closed the connection (it stopped or restarted).
  *
  * The library does not reconnect a stream behind the caller's back: after -ECONNRESET, the samples of
  * the time without a connection are gone, and acceld_reconnect() connects again and resumes the watch
@@ -293,12 +294,13 @@ int acceld_level(struct acceld_client* client, struct acceld_reference* referenc
  * Makes a new zero reference (the "level_zero" request; root and socket.admin_group only:
  * ACCELD_E_PERMISSION). `method` is "relative" (NULL: the daemon's default, relative: the orientation
  * now becomes zero), "level_surface" (the board's mounting offset, on a surface known to be level) or
- * "reversal" (two placements half a turn apart on any flat surface); the daemon refuses others
- * (ACCELD_E_BAD_REQUEST). The session runs as acceld_calibrate()'s does: `progress` (may be NULL) for
- * each PROGRESS ("waiting", "capturing", "turn", "captured", "rejected", "done"), a non-zero return
- * cancels it (-ECANCELED, the reference in force unchanged), no time limit while the daemon answers.
- * The new reference goes to *reference (may be NULL; ACCELD_REFERENCE_SAVED set). ACCELD_E_BUSY when a
- * calibration or level session runs; ACCELD_E_FAILED when no zero could be computed or saved.
+ * "reversal" (two placements half a turn apart on any flat surface); the daemon refuses other names
+ * (ACCELD_E_BAD_REQUEST), and this library anything but lower-case letters and '_' (-EINVAL). The session
+ * runs as acceld_calibrate()'s does: `progress` (may be NULL) for each PROGRESS ("waiting", "capturing",
+ * "turn", "captured", "rejected", "done"), a non-zero return cancels it (-ECANCELED, the reference in force
+ * unchanged), no time limit while the daemon answers. The new reference goes to *reference (may be NULL;
+ * ACCELD_REFERENCE_SAVED set). ACCELD_E_BUSY when a calibration or level session runs; ACCELD_E_FAILED when
+ * no zero could be computed or saved.
  */
 int acceld_level_zero(struct acceld_client* client, const char* method, acceld_progress_fn progress,
     void* user, struct acceld_reference* reference);
