@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 cmake_minimum_required(VERSION 3.25)
-project(acceld VERSION 0.1.0 DESCRIPTION "Calibrated tilt from an ADXL345 accelerometer" LANGUAGES C CXX)
+project(acceld VERSION 0.2.0 DESCRIPTION "Calibrated tilt from an ADXL345 accelerometer" LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

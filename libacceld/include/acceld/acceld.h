@@ -139,7 +139,7 @@ void acceld_close(struct acceld_client* client);
  */
 int acceld_fd(const struct acceld_client* client);
 
-/* The daemon's release ("0.1.0") and protocol version from its VERSION greeting. */
+/* The daemon's release ("0.2.0") and protocol version from its VERSION greeting. */
 const char* acceld_release(const struct acceld_client* client);
 void acceld_protocol_version(const struct acceld_client* client, int* major, int* minor);
 
