@@ -391,6 +391,18 @@ public:
     }
 
 private:
+    // One sample of the line just read; its time, when the layout has one, must not go backwards.
+    Status add(const std::array<double, 4>& v)
+    {
+        if (column[0] >= 0) {
+            if (!rec.t.empty() && !(v[0] >= rec.t.back()))
+                return line_error(source, line_no, "time goes backwards");
+            rec.t.push_back(v[0]);
+        }
+        rec.h.emplace_back(v[1], v[2], v[3]);
+        return {};
+    }
+
     void know_layout()
     {
         layout_known = true;
@@ -425,12 +437,8 @@ Status RecordingParser::feed(std::string_view text)
             if (next) {
                 ++line_no;
                 pos = static_cast<size_t>(next - text.data());
-                if (column[0] >= 0) {
-                    if (!rec.t.empty() && !(v[0] >= rec.t.back()))
-                        return line_error(source, line_no, "time goes backwards");
-                    rec.t.push_back(v[0]);
-                }
-                rec.h.emplace_back(v[1], v[2], v[3]);
+                if (auto added = add(v); !added)
+                    return added;
                 continue;
             }
         }
@@ -496,12 +504,8 @@ Status RecordingParser::feed(std::string_view text)
 
         std::array<double, 4> v {};
         if (fast_line(content, delimiter, decimal_comma, column, needed_fields, v)) {
-            if (column[0] >= 0) {
-                if (!rec.t.empty() && !(v[0] >= rec.t.back()))
-                    return line_error(source, line_no, "time goes backwards");
-                rec.t.push_back(v[0]);
-            }
-            rec.h.emplace_back(v[1], v[2], v[3]);
+            if (auto added = add(v); !added)
+                return added;
             continue;
         }
         split(content, delimiter, fields);
@@ -524,12 +528,8 @@ Status RecordingParser::feed(std::string_view text)
                         + ")");
             v[role] = *number;
         }
-        if (column[0] >= 0) {
-            if (!rec.t.empty() && !(v[0] >= rec.t.back()))
-                return line_error(source, line_no, "time goes backwards");
-            rec.t.push_back(v[0]);
-        }
-        rec.h.emplace_back(v[1], v[2], v[3]);
+        if (auto added = add(v); !added)
+            return added;
     }
     return {};
 }
