@@ -5,7 +5,7 @@
 # (client_watch_bench; needs the hardening tests' harness). Figures only; nothing is asserted.
 if(TARGET libacceld)
   add_executable(client_line_bench ${CMAKE_CURRENT_LIST_DIR}/client_line_bench.cpp
-                 ${PROJECT_SOURCE_DIR}/libacceld/line_parser.c)
+                 ${PROJECT_SOURCE_DIR}/libacceld/line_parser.c ${PROJECT_SOURCE_DIR}/libacceld/json_scan.c)
   target_include_directories(client_line_bench PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(client_line_bench PRIVATE libacceld nlohmann_json::nlohmann_json benchmark::benchmark
                         Threads::Threads)

@@ -48,7 +48,7 @@ target_link_libraries(fuzz_daemon_parsers PUBLIC fuzz_calib_parsers fuzz_common 
                       nlohmann_json::nlohmann_json)
 
 # libacceld's reader of the daemon's lines, the C the library compiles.
-add_library(fuzz_client_parser STATIC ${ACCELD_ROOT}/libacceld/line_parser.c)
+add_library(fuzz_client_parser STATIC ${ACCELD_ROOT}/libacceld/line_parser.c ${ACCELD_ROOT}/libacceld/json_scan.c)
 target_include_directories(fuzz_client_parser PUBLIC ${ACCELD_ROOT} ${ACCELD_ROOT}/libacceld/include)
 set_target_properties(fuzz_client_parser PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
 

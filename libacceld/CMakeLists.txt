@@ -2,7 +2,7 @@
 # libacceld: the C client library (libacceld.so.0), its header acceld/acceld.h and acceld.pc. Plain C11
 # on the C library alone: no C++ runtime, no exception and no third-party type crosses its ABI, and only
 # the acceld_* functions of the version script are exported.
-add_library(libacceld SHARED acceld.c calibrate.c level.c line_parser.c)
+add_library(libacceld SHARED acceld.c calibrate.c json_scan.c level.c line_parser.c)
 set_target_properties(libacceld PROPERTIES
   OUTPUT_NAME acceld
   VERSION ${PROJECT_VERSION}

@@ -10,16 +10,11 @@
 #include <stdint.h>
 
 #include "acceld/acceld.h"
+#include "json_scan.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-/* A value's text in the line: a string's without its quotes and with its escapes, a number's as written. */
-struct acceld_span {
-    const char* p;
-    size_t n;
-};
 
 /* Bits of acceld_line.ok: the member was present with the type and shape its class gives it. */
 enum {

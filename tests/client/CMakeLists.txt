@@ -7,7 +7,8 @@ endif()
 
 # The line reader is internal to the library (not exported): its unit tests compile it in. They need
 # no daemon, and run in the arm64 cross build too.
-add_executable(libacceld_line_parser_tests line_parser_test.cpp ${PROJECT_SOURCE_DIR}/libacceld/line_parser.c)
+add_executable(libacceld_line_parser_tests line_parser_test.cpp ${PROJECT_SOURCE_DIR}/libacceld/line_parser.c
+                                           ${PROJECT_SOURCE_DIR}/libacceld/json_scan.c)
 target_include_directories(libacceld_line_parser_tests PRIVATE ${PROJECT_SOURCE_DIR}
                            ${PROJECT_SOURCE_DIR}/libacceld/include)
 target_link_libraries(libacceld_line_parser_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
