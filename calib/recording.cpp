@@ -170,60 +170,6 @@ std::optional<double> to_number(std::string_view field, bool decimal_comma = fal
     return value;
 }
 
-// A data line whose fields are all in the common decimal form, read without splitting it first: the
-// values of the columns in `column` (field indices of t, x, y, z). False for anything else (a field in
-// another form, too few fields, a decimal comma), which the general path then reads or reports.
-bool fast_line(std::string_view line, char delimiter, bool decimal_comma, const std::array<int, 4>& column,
-    size_t needed_fields, std::array<double, 4>& values)
-{
-    if (decimal_comma)
-        return false;
-    const char* p = line.data();
-    const char* const end = p + line.size();
-    for (size_t field = 0; field < needed_fields; ++field) {
-        const char* token_end = nullptr;
-        const char* token = p;
-        int role = -1;
-        for (int r = 0; r < 4; ++r)
-            if (column[static_cast<size_t>(r)] == static_cast<int>(field))
-                role = r;
-        if (delimiter == ' ') {
-            while (token < end && (*token == ' ' || *token == '\t' || *token == '\r'))
-                ++token;
-            if (role >= 0) { // one pass: the number ends where its field does
-                double value = 0;
-                p = fast_decimal(token, end, value);
-                if (!p || (p < end && *p != ' ' && *p != '\t' && *p != '\r'))
-                    return false;
-                values[static_cast<size_t>(role)] = value;
-                continue;
-            }
-            token_end = token;
-            while (token_end < end && *token_end != ' ' && *token_end != '\t' && *token_end != '\r')
-                ++token_end;
-            p = token_end;
-        } else {
-            token_end
-                = static_cast<const char*>(std::memchr(token, delimiter, static_cast<size_t>(end - token)));
-            if (!token_end)
-                token_end = end;
-            p = token_end < end ? token_end + 1 : end;
-            if (token_end == end && field + 1 < needed_fields)
-                return false;
-            const std::string_view t = trim(std::string_view(token, static_cast<size_t>(token_end - token)));
-            token = t.data();
-            token_end = t.data() + t.size();
-        }
-        if (role < 0)
-            continue;
-        double value = 0;
-        if (token == token_end || fast_decimal(token, token_end, value) != token_end)
-            return false;
-        values[static_cast<size_t>(role)] = value;
-    }
-    return true;
-}
-
 // A whole data line read in place, without finding its end first: fields in the common decimal form,
 // separated by the delimiter (blanks around it allowed) or, with ' ', by runs of blanks; fields past the
 // needed ones are skipped, as the line-by-line path does. `role_by_field` is the role (0..3 = t, x, y, z;
@@ -503,11 +449,6 @@ Status RecordingParser::feed(std::string_view text)
         }
 
         std::array<double, 4> v {};
-        if (fast_line(content, delimiter, decimal_comma, column, needed_fields, v)) {
-            if (auto added = add(v); !added)
-                return added;
-            continue;
-        }
         split(content, delimiter, fields);
         if (fields.size() < needed_fields)
             return line_error(source, line_no,
